@@ -1,0 +1,1 @@
+"""`pilotwave stability` (placeholder, replaced by the stability module's author)."""

@@ -1,0 +1,42 @@
+"""The one exception type users see for bad input."""
+
+from __future__ import annotations
+
+import math
+
+
+class ParameterError(ValueError):
+    """Invalid input. The message names the parameter and the allowed range.
+
+    The CLI turns it into a one-line message on stderr and exit code 2.
+    """
+
+    def __init__(self, name: str, value: object, allowed: str) -> None:
+        self.name = name
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{name} = {value!r} is invalid: {allowed}")
+
+
+def check_finite(name: str, value: float) -> float:
+    """Return ``value`` as a float, or raise if it is not a finite number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "must be a finite number") from None
+    if not math.isfinite(v):
+        raise ParameterError(name, value, "must be a finite number")
+    return v
+
+
+def check_range(name: str, value: float, *, gt: float | None = None, ge: float | None = None,
+                le: float | None = None) -> float:
+    """Finite-number check plus the bounds given; the message states them."""
+    v = check_finite(name, value)
+    if gt is not None and not v > gt:
+        raise ParameterError(name, value, f"must be > {gt:g}")
+    if ge is not None and not v >= ge:
+        raise ParameterError(name, value, f"must be >= {ge:g}")
+    if le is not None and not v <= le:
+        raise ParameterError(name, value, f"must be <= {le:g}")
+    return v

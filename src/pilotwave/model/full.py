@@ -1,0 +1,101 @@
+"""The Lorenz-like model of the paper, eq. (3), state (x, X, Y, Z)."""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..errors import ParameterError
+from .base import Model
+from .params import InitialCondition, Params
+
+
+@nb.njit(cache=True, inline="always")
+def rhs(y, p, out):
+    """Eq. (3): x' = X, X' = sigma (Y - X + A sin(B x)), Y' = -XZ + rX - Y, Z' = XY - Z."""
+    sigma, r, A, B = p[0], p[1], p[2], p[3]
+    x, X, Y, Z = y[0], y[1], y[2], y[3]
+    out[0] = X
+    out[1] = sigma * (Y - X + A * math.sin(B * x))
+    out[2] = -X * Z + r * X - Y
+    out[3] = X * Y - Z
+
+
+@nb.njit(cache=True, inline="always")
+def jvp(y, p, v, out):
+    """Jacobian of eq. (3) at ``y`` applied to ``v``."""
+    sigma, r, A, B = p[0], p[1], p[2], p[3]
+    x, X, Y, Z = y[0], y[1], y[2], y[3]
+    out[0] = v[1]
+    out[1] = sigma * (v[2] - v[1] + A * B * math.cos(B * x) * v[0])
+    out[2] = (r - Z) * v[1] - v[2] - X * v[3]
+    out[3] = Y * v[1] + X * v[2] - v[3]
+
+
+def pack(params: Params) -> np.ndarray:
+    return np.array([params.sigma, params.r, params.A, params.B], dtype=np.float64)
+
+
+def jacobian(params: Params, y: np.ndarray) -> np.ndarray:
+    """The 4x4 Jacobian of eq. (3) at state ``y`` (the paper's matrix at y = (k pi/B, 0, 0, 0))."""
+    s, r, A, B = params.sigma, params.r, params.A, params.B
+    x, X, Y, Z = (float(v) for v in y)
+    return np.array([
+        [0.0, 1.0, 0.0, 0.0],
+        [s * A * B * math.cos(B * x), -s, s, 0.0],
+        [0.0, r - Z, -1.0, -X],
+        [0.0, Y, X, -1.0],
+    ])
+
+
+def free_walker_speed(params: Params) -> float:
+    """Speed of the free steady walker, sqrt(r - 1) (Sec. III, A = 0); needs r > 1."""
+    if not params.r > 1.0:
+        raise ParameterError("r", params.r, "must be > 1 for a free steady walker (sqrt(r-1))")
+    return math.sqrt(params.r - 1.0)
+
+
+def initial_state(params: Params, ic: InitialCondition) -> np.ndarray:
+    """The paper's initial conditions (DESIGN Sec. 1)."""
+    x0 = ic.position(params)
+    if ic.kind == "stationary":
+        y = np.array([x0, 0.0, 0.0, 0.0])
+    elif ic.kind == "walker":
+        u = free_walker_speed(params)
+        y = np.array([x0, u, u, params.r - 1.0])
+    else:  # custom: (x0, X0, X0, X0**2)
+        V = float(ic.X0)
+        y = np.array([x0, V, V, V * V])
+    y[1] += ic.perturbation
+    return y
+
+
+def equilibrium(params: Params, k: int) -> np.ndarray:
+    """Stationary state x = k pi / B, X = Y = Z = 0 (Sec. III); odd k troughs, even k peaks."""
+    if params.A == 0.0:
+        raise ParameterError("A", 0.0, "must be > 0 for isolated equilibria k*pi/B "
+                             "(with A = 0 every position is an equilibrium)")
+    B = params.B
+    if not B > 0.0:
+        raise ParameterError("B", B, "must be > 0 for the equilibria k*pi/B")
+    return np.array([k * math.pi / B, 0.0, 0.0, 0.0])
+
+
+def free_walker(params: Params, x0: float = 0.0, t: float = 0.0, sign: int = 1) -> np.ndarray:
+    """The steadily moving free walker for A = 0: x = x0 + X t, X = Y = +-sqrt(r-1), Z = r - 1."""
+    u = sign * free_walker_speed(params)
+    return np.array([x0 + u * t, u, u, params.r - 1.0])
+
+
+FULL = Model(
+    name="full",
+    variables=("x", "X", "Y", "Z"),
+    rhs=rhs,
+    jvp=jvp,
+    pack=pack,
+    initial_state=initial_state,
+    jacobian=jacobian,
+    description="Lorenz-like model, paper eq. (3)",
+)

@@ -1,0 +1,94 @@
+"""Physical parameters and initial-condition rules (paper Sec. II, DESIGN Sec. 1)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..errors import ParameterError, check_finite, check_range
+
+IC_KINDS = ("stationary", "walker", "custom")
+
+
+@dataclass(frozen=True)
+class Params:
+    """Dimensionless parameters of the paper's eq. (2)-(3).
+
+    sigma : inverse dimensionless mass (``1/sigma`` multiplies the acceleration), > 0
+    r     : wave-memory force coefficient, >= 0
+    A     : amplitude of the sinusoidal force ``A sin(B x)``, >= 0
+    B     : wavelength ratio lambda_F / lambda_potential, >= 0 (> 0 wherever pi/B is used)
+
+    Validation happens here, once: a ``Params`` that exists is valid.
+    """
+
+    sigma: float
+    r: float
+    A: float
+    B: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sigma", check_range("sigma", self.sigma, gt=0.0))
+        object.__setattr__(self, "r", check_range("r", self.r, ge=0.0))
+        object.__setattr__(self, "A", check_range("A", self.A, ge=0.0))
+        object.__setattr__(self, "B", check_range("B", self.B, ge=0.0))
+
+    @property
+    def wavelength(self) -> float:
+        """Period of the external potential, 2 pi / B."""
+        return 2.0 * math.pi / require_positive_B(self.B)
+
+    def as_dict(self) -> dict[str, float]:
+        return {"sigma": self.sigma, "r": self.r, "A": self.A, "B": self.B}
+
+
+def require_positive_B(B: float) -> float:
+    if not B > 0.0:
+        raise ParameterError("B", B, "must be > 0 when the initial position pi/B (or the "
+                             "potential wavelength 2 pi/B) is needed")
+    return B
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """An initial-condition rule, named as in the paper and DESIGN Sec. 1.
+
+    ``stationary``: (pi/B, 0, 0, 0), the trough equilibrium; ``pi/B`` is computed in double
+        precision and nothing is added, so the round-off in sin(B*pi/B) ~ 1e-16 is the only
+        perturbation (the paper's MATLAB set-up). ``perturbation`` adds a chosen offset to X.
+    ``walker``: (pi/B, sqrt(r-1), sqrt(r-1), r-1), the free steady walker; needs r > 1.
+    ``custom``: (x0, X0, X0, X0**2) (Figs. 6c-f and 7); ``x0`` defaults to pi/B.
+    """
+
+    kind: str = "stationary"
+    x0: float | None = None
+    X0: float | None = None
+    perturbation: float = 0.0
+    extra: dict = field(default_factory=dict, compare=False, hash=False)
+
+    def __post_init__(self) -> None:
+        if self.kind not in IC_KINDS:
+            raise ParameterError("ic", self.kind, f"must be one of {', '.join(IC_KINDS)}")
+        if self.x0 is not None:
+            object.__setattr__(self, "x0", check_finite("x0", self.x0))
+        if self.X0 is not None:
+            object.__setattr__(self, "X0", check_finite("X0", self.X0))
+        object.__setattr__(self, "perturbation", check_finite("perturbation", self.perturbation))
+        if self.kind == "custom" and self.X0 is None:
+            raise ParameterError("X0", None, "is required with the custom initial condition")
+        if self.kind != "custom" and (self.x0 is not None or self.X0 is not None):
+            raise ParameterError("ic", self.kind, "x0 and X0 are only used with --ic custom")
+
+    def position(self, params: Params) -> float:
+        """Initial particle position: ``x0`` if given, else pi/B (exactly ``math.pi / B``)."""
+        if self.x0 is not None:
+            return self.x0
+        return math.pi / require_positive_B(params.B)
+
+    def describe(self) -> str:
+        s = self.kind
+        if self.kind == "custom":
+            s += f"(x0={'pi/B' if self.x0 is None else repr(self.x0)}, X0={self.X0!r})"
+        if self.perturbation:
+            s += f"+dX={self.perturbation!r}"
+        return s

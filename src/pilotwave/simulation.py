@@ -1,0 +1,190 @@
+"""The Python entry points of integration: one trajectory (`simulate`) or a batch (`run_batch`).
+
+Both call the same kernel, ``solvers.dopri5.integrate``; a batch runs it in a numba ``prange``
+loop and returns features only (no trajectories are kept: 40,000 x 20,000 samples would be
+25 GB).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from .errors import ParameterError, check_range
+from .model import InitialCondition, Model, Params, get_model
+from .solvers import layout as L
+from .solvers.batch import integrate_batch
+from .solvers.dopri5 import integrate
+from .solvers.presets import SolverSettings, max_step_for, resolve_settings
+
+DEFAULT_T_END = 2000.0
+DEFAULT_DT_OUT = 0.1
+DEFAULT_WINDOW = 0.5     # the analysis window is the second half of the run
+DEFAULT_RING = 64        # local maxima of X kept per trajectory for the period test
+
+
+def as_ic(ic: str | InitialCondition | None, x0: float | None = None, X0: float | None = None,
+          perturbation: float = 0.0) -> InitialCondition:
+    if isinstance(ic, InitialCondition):
+        return ic
+    return InitialCondition(kind=ic or "stationary", x0=x0, X0=X0, perturbation=perturbation)
+
+
+def check_times(t_end: float, dt_out: float | None, window: float) -> tuple[float, float, float]:
+    """Validate the time grid; returns (t_end, dt_out, t_window)."""
+    t_end = check_range("t_end", t_end, gt=0.0)
+    if dt_out is not None:
+        dt_out = check_range("dt_out", dt_out, gt=0.0)
+        if dt_out > t_end:
+            raise ParameterError("dt_out", dt_out, f"must be <= t_end = {t_end:g}")
+        if t_end / dt_out > 5e8:
+            raise ParameterError("dt_out", dt_out, "gives more than 5e8 samples")
+    window = check_range("window", window, ge=0.0)
+    if not window < 1.0:
+        raise ParameterError("window", window, "must be in [0, 1): the fraction of the run "
+                             "skipped before the analysis window starts")
+    return t_end, (0.0 if dt_out is None else dt_out), window * t_end
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One integrated trajectory: samples plus the kernel's features."""
+
+    model: Model
+    params: Params
+    ic: InitialCondition
+    settings: SolverSettings
+    time: np.ndarray
+    samples: np.ndarray          # (n_samples, dim)
+    features: np.ndarray         # layout.N_FEATURES
+    maxima: np.ndarray           # (n_ring, dim + 1) rows (t, state) of the last local maxima of X
+    final_state: np.ndarray
+    t_end: float
+    t_window: float
+    h_max: float
+    elapsed_s: float
+
+    def feature(self, name: str) -> float:
+        return float(self.features[L.FEATURE_NAMES.index(name)])
+
+    def to_dataset(self) -> xr.Dataset:
+        """The trajectory as an xarray Dataset: coordinate ``time``, one variable per state."""
+        data = {v: ("time", self.samples[:, i]) for i, v in enumerate(self.model.variables)}
+        ds = xr.Dataset(data, coords={"time": self.time})
+        ds["time"].attrs.update(long_name="dimensionless time t / (T_F Me)")
+        ds["x"].attrs.update(long_name="particle position x_d (k_F x)")
+        ds[self.model.variables[1]].attrs.update(long_name="particle velocity")
+        ds.attrs.update(run_attrs(self.model, self.params, self.ic, self.settings,
+                                  self.t_end, self.t_window))
+        ds.attrs.update(
+            solver_h_max=self.h_max,
+            steps_accepted=int(self.feature("steps_accepted")),
+            steps_rejected=int(self.feature("steps_rejected")),
+            status=int(self.feature("status")),
+            elapsed_s=self.elapsed_s,
+        )
+        return ds
+
+
+def run_attrs(model: Model, params: Params | None, ic: InitialCondition, settings: SolverSettings,
+              t_end: float, t_window: float) -> dict[str, object]:
+    attrs: dict[str, object] = {"model": model.name, "model_description": model.description,
+                                "initial_condition": ic.describe(), "t_end": t_end,
+                                "t_window": t_window, "pilotwave_version": __version__}
+    if params is not None:
+        attrs.update(params.as_dict())
+    attrs.update(settings.as_attrs())
+    return attrs
+
+
+def simulate(params: Params, ic: str | InitialCondition = "stationary", *, model: str | Model = "full",
+             t_end: float = DEFAULT_T_END, dt_out: float = DEFAULT_DT_OUT, preset: str = "default",
+             rtol: float | None = None, atol: float | None = None, max_step: float | None = None,
+             window: float = DEFAULT_WINDOW, lyapunov: bool = False,
+             ring_size: int = DEFAULT_RING) -> xr.Dataset:
+    """Integrate one trajectory (paper eq. 3, or eq. 9 with ``model="lowmemory"``).
+
+    Returns an xarray Dataset with coordinate ``time`` (0, dt_out, ... <= t_end) and one
+    variable per state component (``x, X, Y, Z`` or ``x, v``); attributes hold parameters,
+    initial condition, solver settings and step counts.
+    """
+    return trajectory(params, ic, model=model, t_end=t_end, dt_out=dt_out, preset=preset,
+                      rtol=rtol, atol=atol, max_step=max_step, window=window,
+                      lyapunov=lyapunov, ring_size=ring_size).to_dataset()
+
+
+def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
+               model: str | Model = "full", t_end: float = DEFAULT_T_END,
+               dt_out: float | None = DEFAULT_DT_OUT, preset: str | SolverSettings = "default",
+               rtol: float | None = None, atol: float | None = None,
+               max_step: float | None = None, window: float = DEFAULT_WINDOW,
+               lyapunov: bool = False, ring_size: int = DEFAULT_RING,
+               y0: np.ndarray | None = None) -> Trajectory:
+    """Integrate one trajectory and keep samples and features (see ``simulate``).
+
+    ``dt_out=None`` keeps no samples (features only). ``y0`` overrides the initial state.
+    """
+    model = get_model(model)
+    if not isinstance(params, Params):
+        raise ParameterError("params", params, "must be a pilotwave.model.Params")
+    ic = as_ic(ic)
+    settings = resolve_settings(preset, rtol, atol, max_step)
+    t_end, dt, t_w = check_times(t_end, dt_out, window)
+    if y0 is None:
+        y = model.initial_state(params, ic).astype(np.float64)
+    else:
+        y = np.array(y0, dtype=np.float64)
+        if y.shape != (model.dim,) or not np.all(np.isfinite(y)):
+            raise ParameterError("y0", y0, f"must be {model.dim} finite numbers")
+    h_max = max_step_for(model, params, y, t_end, settings)
+    n_samples = int(math.floor(t_end / dt * (1.0 + 1e-12))) + 1 if dt > 0.0 else 0
+    samples = np.full((n_samples, model.dim), np.nan)
+    feats = np.zeros(L.N_FEATURES)
+    ring = np.full((ring_size, model.dim + 1), np.nan)
+    p = model.pack(params)
+    t0 = time.perf_counter()
+    integrate(model.rhs, model.jvp, y, p, t_end, t_w, settings.rtol, settings.atol, h_max, dt,
+              settings.max_steps, lyapunov, samples, feats, ring)
+    elapsed = time.perf_counter() - t0
+    return Trajectory(model=model, params=params, ic=ic, settings=settings,
+                      time=np.arange(n_samples) * dt, samples=samples, features=feats,
+                      maxima=ring, final_state=y, t_end=t_end, t_window=t_w, h_max=h_max,
+                      elapsed_s=elapsed)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Features of a batch: ``features[j, L.*]``, ``maxima[j]`` ring buffers, final states."""
+
+    features: np.ndarray
+    maxima: np.ndarray
+    final_state: np.ndarray
+    elapsed_s: float
+
+
+def run_batch(model: Model, P: np.ndarray, Y0: np.ndarray, H_MAX: np.ndarray, *, t_end: float,
+              t_window: float, settings: SolverSettings, dt_out: float = DEFAULT_DT_OUT,
+              lyapunov: bool = True, ring_size: int = DEFAULT_RING) -> BatchResult:
+    """Integrate a batch of prepared trajectories in parallel (one per thread, dynamic schedule).
+
+    ``P`` (N, n_p) packed parameters, ``Y0`` (N, dim) initial states, ``H_MAX`` (N,) step caps.
+    """
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    Y = np.array(Y0, dtype=np.float64, order="C")
+    H = np.ascontiguousarray(H_MAX, dtype=np.float64)
+    N = Y.shape[0]
+    feats = np.zeros((N, L.N_FEATURES))
+    rings = np.full((N, ring_size, model.dim + 1), np.nan)
+    t0 = time.perf_counter()
+    if N:
+        with numba.parallel_chunksize(1):
+            integrate_batch(model.rhs, model.jvp, Y, P, t_end, t_window, settings.rtol,
+                            settings.atol, H, dt_out, settings.max_steps, lyapunov, feats, rings)
+    return BatchResult(features=feats, maxima=rings, final_state=Y,
+                       elapsed_s=time.perf_counter() - t0)

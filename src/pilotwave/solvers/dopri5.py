@@ -1,0 +1,428 @@
+"""The Dormand-Prince 5(4) kernel: one trajectory, features computed while integrating.
+
+This is the only integrator in pilotwave. It is the method of MATLAB's ode45 (the paper's
+solver), implemented after Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4 and their
+``dopri5.f``:
+
+* FSAL, the embedded 4th-order error estimate, Hairer's RMS error norm with
+  ``sc_i = atol + rtol * max(|y_i|, |y_new_i|)`` and the stabilised (PI, beta = 0.04) step
+  controller with safety 0.9 and step-ratio limits [0.2, 10];
+* the 4th-order continuous extension (dense output), used for the uniform output grid, the
+  window start and the local extrema of the velocity; sampling never alters the step sequence;
+* compensated (Kahan) summation of the state update, so that increments below half an ulp of
+  ``x`` (a particle parked on a trough feels sin(fl(pi)) ~ 1.2e-16) are not lost;
+* optional variational equations (Jacobian-vector products at every stage) for the largest
+  Lyapunov exponent, renormalised after every accepted step (Benettin et al.). The error norm
+  covers the physical state only, so the step sequence is the same with or without them.
+
+``rhs(y, p, out)`` and ``jvp(y, p, v, out)`` are numba functions passed in, so every model uses
+this same code. Nothing here raises: failures are reported through the STATUS feature.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from . import layout as L
+
+# Butcher tableau of Dormand & Prince (1980).
+A21 = 1.0 / 5.0
+A31, A32 = 3.0 / 40.0, 9.0 / 40.0
+A41, A42, A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+A51, A52, A53, A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+A61, A62, A63, A64, A65 = (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0,
+                           -5103.0 / 18656.0)
+B1, B3, B4, B5, B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+# Error coefficients: 5th-order weights minus the embedded 4th-order ones.
+E1, E3, E4, E5, E6, E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0,
+                          22.0 / 525.0, -1.0 / 40.0)
+# Dense-output coefficients of dopri5.f (Shampine's 4th-order continuous extension).
+D1 = -12715105075.0 / 11282082432.0
+D3 = 87487479700.0 / 32700410799.0
+D4 = -10690763975.0 / 1880347072.0
+D5 = 701980252875.0 / 199316789632.0
+D6 = -1453857185.0 / 822651844.0
+D7 = 69997945.0 / 29380423.0
+
+SAFETY = 0.9
+FAC_MIN = 0.2     # largest step decrease per step
+FAC_MAX = 10.0    # largest step increase per step
+BETA = 0.04       # Lund stabilisation of the controller (Hairer's default)
+EXPO1 = 0.2 - BETA * 0.75
+
+
+@nb.njit(cache=True, inline="always")
+def dense_value(r, th, i):
+    """Component ``i`` of the continuous extension at theta in [0, 1]."""
+    th1 = 1.0 - th
+    return r[0, i] + th * (r[1, i] + th1 * (r[2, i] + th * (r[3, i] + th1 * r[4, i])))
+
+
+@nb.njit(cache=True, inline="always")
+def dense_slope(r, th, i):
+    """d/dtheta of component ``i`` of the continuous extension (times h: h * dy/dt)."""
+    return (r[1, i] + r[2, i] * (1.0 - 2.0 * th) + r[3, i] * th * (2.0 - 3.0 * th)
+            + r[4, i] * th * (2.0 - 6.0 * th + 4.0 * th * th))
+
+
+@nb.njit(cache=True, inline="always")
+def dense_curvature(r, th, i):
+    return (-2.0 * r[2, i] + r[3, i] * (2.0 - 6.0 * th)
+            + r[4, i] * (2.0 - 12.0 * th + 12.0 * th * th))
+
+
+@nb.njit(cache=True)
+def slope_root(r, lo, hi, i):
+    """Root of the slope of component ``i`` in [lo, hi] (a sign change is given): safeguarded Newton."""
+    flo = dense_slope(r, lo, i)
+    th = 0.5 * (lo + hi)
+    for _ in range(60):
+        f = dense_slope(r, th, i)
+        if f == 0.0:
+            return th
+        if (f > 0.0) == (flo > 0.0):
+            lo, flo = th, f
+        else:
+            hi = th
+        d = dense_curvature(r, th, i)
+        nxt = th - f / d if d != 0.0 else 0.5 * (lo + hi)
+        if not (lo < nxt < hi):
+            nxt = 0.5 * (lo + hi)
+        if abs(nxt - th) <= 1e-15:
+            return nxt
+        th = nxt
+    return th
+
+
+@nb.njit(cache=True)
+def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
+    """Hairer's starting step size (``hinit`` of dopri5.f)."""
+    n = y0.shape[0]
+    dnf = 0.0
+    dny = 0.0
+    for i in range(n):
+        sk = atol + rtol * abs(y0[i])
+        dnf += (f0[i] / sk) ** 2
+        dny += (y0[i] / sk) ** 2
+    if dnf <= 1e-10 or dny <= 1e-10:
+        h = 1e-6
+    else:
+        h = 0.01 * math.sqrt(dny / dnf)
+    h = min(h, h_max)
+    for i in range(n):
+        work[i] = y0[i] + h * f0[i]
+    rhs(work, p, fwork)
+    der2 = 0.0
+    for i in range(n):
+        sk = atol + rtol * abs(y0[i])
+        der2 += ((fwork[i] - f0[i]) / sk) ** 2
+    der2 = math.sqrt(der2) / h
+    der12 = max(abs(der2), math.sqrt(dnf))
+    if der12 <= 1e-15:
+        h1 = max(1e-6, h * 1e-3)
+    else:
+        h1 = (0.01 / der12) ** 0.2
+    return min(100.0 * h, h1, h_max)
+
+
+@nb.njit(cache=True)
+def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
+              with_lyapunov, samples, feats, ring):
+    """Integrate ``y`` (in place, the final state) from t = 0 to ``t_end``.
+
+    samples : (n_out, n) array filled with the state at t_i = i * dt_out (n_out may be 0)
+    feats   : (N_FEATURES,) feature vector, see ``layout``
+    ring    : (K, n + 1) ring buffer of the last K local maxima of X on the window, rows
+              (t, y...) with x unwrapped; feats[N_MAXIMA] counts all maxima found
+    """
+    n = y.shape[0]
+    nv = n if with_lyapunov else 0
+    m = n + nv  # the integrated vector: state, then the tangent vector
+    k1 = np.empty(m)
+    k2 = np.empty(m)
+    k3 = np.empty(m)
+    k4 = np.empty(m)
+    k5 = np.empty(m)
+    k6 = np.empty(m)
+    k7 = np.empty(m)
+    ys = np.empty(m)
+    ynew = np.empty(m)
+    comp = np.zeros(n)          # Kahan compensation of the state
+    dcomp = np.empty(n)         # compensated increment of the current step
+    z = np.empty(m)             # current integrated vector (state + tangent)
+    rc = np.empty((5, n))       # continuous-extension coefficients of the state
+    for i in range(n):
+        z[i] = y[i]
+    if with_lyapunov:
+        for i in range(n):
+            z[n + i] = 1.0 / math.sqrt(n)
+
+    for j in range(feats.shape[0]):
+        feats[j] = 0.0
+    feats[L.LYAPUNOV] = np.nan
+    n_out = samples.shape[0]
+    n_ring = ring.shape[0]
+    if n_ring > 0:
+        ring[:, :] = np.nan
+
+    # window statistics
+    vmin = np.inf
+    vmax = -np.inf
+    xmin = np.inf
+    xmax = -np.inf
+    max_abs_early = 0.0
+    t_half = t_window + 0.5 * (t_end - t_window)
+    n_max = 0
+    lyap_sum = 0.0
+    lyap_time = 0.0
+    sum_run = 0.0
+    cnt_run = 0
+    sum_win = 0.0
+    cnt_win = 0
+    x_w = y[0]
+    if t_window <= 0.0:
+        xmin = xmax = y[0]
+        vmin = vmax = y[1]
+        max_abs_early = abs(y[1])
+
+    # first sample at t = 0
+    n_grid = int(math.floor(t_end / dt_out * (1.0 + 1e-12))) + 1 if dt_out > 0.0 else 0
+    i_out = 0
+    if n_grid > 0:
+        if n_out > 0:
+            for i in range(n):
+                samples[0, i] = y[i]
+        sum_run += y[1]
+        cnt_run += 1
+        if t_window <= 0.0:
+            sum_win += y[1]
+            cnt_win += 1
+        i_out = 1
+
+    # FSAL derivative at the start
+    rhs(z[:n], p, k1[:n])
+    if with_lyapunov:
+        jvp(z[:n], p, z[n:], k1[n:])
+
+    h = initial_step(rhs, z[:n], p, k1[:n], rtol, atol, h_max, ys[:n], k2[:n])
+    t = 0.0
+    status = L.STATUS_OK
+    accepted = 0
+    rejected = 0
+    facold = 1e-4
+    last_rejected = False
+    done = t_end <= 0.0
+
+    while not done:
+        if accepted + rejected >= max_steps:
+            status = L.STATUS_MAX_STEPS
+            break
+        if h < 16.0 * 2.220446049250313e-16 * max(abs(t), 1.0):
+            status = L.STATUS_UNDERFLOW
+            break
+        last = False
+        if t + h >= t_end:
+            h = t_end - t
+            last = True
+
+        # ---- the seven stages (the 7th is the FSAL derivative at the new point)
+        for i in range(m):
+            ys[i] = z[i] + h * A21 * k1[i]
+        rhs(ys[:n], p, k2[:n])
+        if with_lyapunov:
+            jvp(ys[:n], p, ys[n:], k2[n:])
+        for i in range(m):
+            ys[i] = z[i] + h * (A31 * k1[i] + A32 * k2[i])
+        rhs(ys[:n], p, k3[:n])
+        if with_lyapunov:
+            jvp(ys[:n], p, ys[n:], k3[n:])
+        for i in range(m):
+            ys[i] = z[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+        rhs(ys[:n], p, k4[:n])
+        if with_lyapunov:
+            jvp(ys[:n], p, ys[n:], k4[n:])
+        for i in range(m):
+            ys[i] = z[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+        rhs(ys[:n], p, k5[:n])
+        if with_lyapunov:
+            jvp(ys[:n], p, ys[n:], k5[n:])
+        for i in range(m):
+            ys[i] = z[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
+                                + A65 * k5[i])
+        rhs(ys[:n], p, k6[:n])
+        if with_lyapunov:
+            jvp(ys[:n], p, ys[n:], k6[n:])
+        # 5th-order solution; the state part with compensated summation
+        for i in range(m):
+            inc = h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
+            if i < n:
+                dcomp[i] = inc - comp[i]
+                ynew[i] = z[i] + dcomp[i]
+            else:
+                ynew[i] = z[i] + inc
+        rhs(ynew[:n], p, k7[:n])
+        if with_lyapunov:
+            jvp(ynew[:n], p, ynew[n:], k7[n:])
+
+        # ---- error estimate on the physical state
+        err = 0.0
+        for i in range(n):
+            sk = atol + rtol * max(abs(z[i]), abs(ynew[i]))
+            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
+                     + E7 * k7[i])
+            err += (e / sk) ** 2
+        err = math.sqrt(err / n)
+
+        if not math.isfinite(err):
+            # non-finite state in a stage: shrink hard and retry
+            rejected += 1
+            last_rejected = True
+            h *= FAC_MIN
+            continue
+
+        fac11 = err ** EXPO1
+        fac = fac11 / facold ** BETA
+        fac = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, fac / SAFETY))
+        h_new = h / fac
+
+        if err > 1.0:
+            rejected += 1
+            last_rejected = True
+            h = h / min(1.0 / FAC_MIN, fac11 / SAFETY)
+            continue
+
+        # ---- accepted: continuous extension of the state
+        facold = max(err, 1e-4)
+        accepted += 1
+        t_new = t_end if last else t + h
+        for i in range(n):
+            comp[i] = (ynew[i] - z[i]) - dcomp[i]
+            rc[0, i] = z[i]
+            dy = ynew[i] - z[i]
+            rc[1, i] = dy
+            bspl = h * k1[i] - dy
+            rc[2, i] = bspl
+            rc[3, i] = dy - h * k7[i] - bspl
+            rc[4, i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i]
+                            + D7 * k7[i])
+
+        # uniform samples in (t, t_new]
+        while i_out < n_grid:
+            ts = i_out * dt_out
+            if ts > t_new:
+                break
+            th = (ts - t) / h
+            if th < 0.0:
+                th = 0.0
+            if th > 1.0:
+                th = 1.0
+            v = dense_value(rc, th, 1)
+            if n_out > 0:
+                for i in range(n):
+                    samples[i_out, i] = dense_value(rc, th, i)
+            sum_run += v
+            cnt_run += 1
+            if ts >= t_window:
+                sum_win += v
+                cnt_win += 1
+                xs = dense_value(rc, th, 0)
+                xmin = min(xmin, xs)
+                xmax = max(xmax, xs)
+            i_out += 1
+
+        if t_new > t_window:
+            th0 = 0.0
+            if t < t_window:
+                # the window starts inside this step
+                th0 = (t_window - t) / h
+                x_w = dense_value(rc, th0, 0)
+                v0 = dense_value(rc, th0, 1)
+                xmin = min(xmin, x_w)
+                xmax = max(xmax, x_w)
+                vmin = min(vmin, v0)
+                vmax = max(vmax, v0)
+                if t_window < t_half:
+                    max_abs_early = max(max_abs_early, abs(v0))
+            xmin = min(xmin, ynew[0])
+            xmax = max(xmax, ynew[0])
+            vmin = min(vmin, ynew[1])
+            vmax = max(vmax, ynew[1])
+            if t_new <= t_half:
+                max_abs_early = max(max_abs_early, abs(ynew[1]))
+            # interior extrema of X: sign changes of the slope on 3 sub-intervals
+            a = th0
+            sa = dense_slope(rc, a, 1)
+            for q in range(1, 4):
+                b = th0 + (1.0 - th0) * q / 3.0
+                sb = dense_slope(rc, b, 1)
+                if (sa > 0.0 and sb <= 0.0) or (sa < 0.0 and sb >= 0.0):
+                    th = slope_root(rc, a, b, 1)
+                    v = dense_value(rc, th, 1)
+                    vmin = min(vmin, v)
+                    vmax = max(vmax, v)
+                    te = t + th * h
+                    if te <= t_half:
+                        max_abs_early = max(max_abs_early, abs(v))
+                    if sa > 0.0 and n_ring > 0:  # a maximum
+                        row = n_max % n_ring
+                        ring[row, 0] = te
+                        for i in range(n):
+                            ring[row, 1 + i] = dense_value(rc, th, i)
+                    if sa > 0.0:
+                        n_max += 1
+                a = b
+                sa = sb
+
+        # ---- advance (FSAL) and renormalise the tangent vector
+        for i in range(m):
+            z[i] = ynew[i]
+            k1[i] = k7[i]
+        if with_lyapunov:
+            nrm = 0.0
+            for i in range(n, m):
+                nrm += z[i] * z[i]
+            nrm = math.sqrt(nrm)
+            if nrm > 0.0 and math.isfinite(nrm):
+                if t_new > t_window:
+                    span = t_new - max(t, t_window)
+                    # log growth over the step, counted for the part inside the window
+                    lyap_sum += math.log(nrm) * (span / h)
+                    lyap_time += span
+                for i in range(n, m):
+                    z[i] /= nrm
+                    k1[i] /= nrm
+        t = t_new
+        if last:
+            done = True
+        else:
+            if last_rejected:
+                h_new = min(h_new, h)
+            last_rejected = False
+            h = min(h_new, h_max)
+
+    for i in range(n):
+        y[i] = z[i]
+    feats[L.STATUS] = status
+    feats[L.STEPS_ACCEPTED] = accepted
+    feats[L.STEPS_REJECTED] = rejected
+    feats[L.T_FINAL] = t
+    feats[L.X_WINDOW_START] = x_w
+    feats[L.X_FINAL] = z[0]
+    span = t - t_window
+    feats[L.MEAN_VELOCITY] = (z[0] - x_w) / span if span > 0.0 else np.nan
+    feats[L.SAMPLE_MEAN_WINDOW] = sum_win / cnt_win if cnt_win > 0 else np.nan
+    feats[L.SAMPLE_MEAN_RUN] = sum_run / cnt_run if cnt_run > 0 else np.nan
+    feats[L.MAX_ABS_X] = max(abs(vmin), abs(vmax))
+    feats[L.X_MIN] = xmin
+    feats[L.X_MAX] = xmax
+    feats[L.V_MIN] = vmin
+    feats[L.V_MAX] = vmax
+    feats[L.N_MAXIMA] = n_max
+    feats[L.MAX_ABS_X_EARLY] = max_abs_early
+    feats[L.LYAP_TIME] = lyap_time
+    if with_lyapunov and lyap_time > 0.0:
+        feats[L.LYAPUNOV] = lyap_sum / lyap_time
+    return status

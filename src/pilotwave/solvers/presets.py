@@ -1,0 +1,99 @@
+"""Solver settings: tolerance presets and the step-size cap (DESIGN Sec. 3).
+
+``paper``     mirrors MATLAB ode45's defaults (rtol 1e-3, atol 1e-6, max step t_end/10): the
+              set-up of the paper's figures, round-off growth near an equilibrium included.
+``default``   rtol 1e-6, atol 1e-9 and a step cap from the linearisation, so that the growth of
+              round-off on an unstable equilibrium happens at the physical rate max Re(lambda).
+``reference`` rtol 1e-10, atol 1e-12 and the same cap: for tests and convergence checks.
+
+Why the cap: parked on an equilibrium the state deviation (~1e-16) sits far below atol, the
+error estimate is negligible and the controller lets h grow without bound. An explicit step
+with |h lambda| outside the stability region then multiplies the round-off by |R(h lambda)| > 1
+every step, and the particle leaves the trough at a numerical, not physical, rate. Capping
+h at ``CAP_FACTOR / rho`` (rho = the largest |eigenvalue| of the Jacobian at the troughs, the
+peaks and the initial state) keeps h lambda well inside the region where DP5 is accurate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import ParameterError, check_range
+
+PRESETS: dict[str, tuple[float, float, bool]] = {
+    # name: (rtol, atol, cap the step from the linearisation?)
+    "paper": (1e-3, 1e-6, False),
+    "default": (1e-6, 1e-9, True),
+    "reference": (1e-10, 1e-12, True),
+}
+# h * rho <= 1: local error of the linear dynamics ~ (h rho)^6 / 720 per step, growth rate
+# reproduced to better than 1 % (tests/test_solvers.py checks the departure rate).
+CAP_FACTOR = 1.0
+DEFAULT_MAX_STEPS = 50_000_000
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Resolved integrator settings. ``max_step`` None means: the preset's rule."""
+
+    preset: str = "default"
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    linear_step_cap: bool = True
+    max_step: float | None = None
+    max_steps: int = DEFAULT_MAX_STEPS
+
+    def as_attrs(self) -> dict[str, object]:
+        d = asdict(self)
+        d["max_step"] = "auto" if self.max_step is None else self.max_step
+        d["linear_step_cap"] = int(self.linear_step_cap)
+        d["method"] = "Dormand-Prince 5(4), FSAL, dense output, Kahan-compensated update"
+        return {f"solver_{k}": v for k, v in d.items()}
+
+
+def resolve_settings(preset: str = "default", rtol: float | None = None, atol: float | None = None,
+                     max_step: float | None = None) -> SolverSettings:
+    """The settings of ``preset``, with ``rtol``/``atol``/``max_step`` overriding it."""
+    if isinstance(preset, SolverSettings):
+        return preset
+    if preset not in PRESETS:
+        raise ParameterError("preset", preset, f"must be one of {', '.join(PRESETS)}")
+    p_rtol, p_atol, cap = PRESETS[preset]
+    rtol = p_rtol if rtol is None else check_range("rtol", rtol, gt=0.0, le=0.1)
+    atol = p_atol if atol is None else check_range("atol", atol, gt=0.0)
+    if rtol < 1e-14:
+        raise ParameterError("rtol", rtol, "must be >= 1e-14 (below that round-off dominates)")
+    if max_step is not None:
+        max_step = check_range("max_step", max_step, gt=0.0)
+    return SolverSettings(preset=preset, rtol=rtol, atol=atol, linear_step_cap=cap,
+                          max_step=max_step)
+
+
+def spectral_radius(model, params, states) -> float:
+    """Largest |eigenvalue| of the model's Jacobian over the given states."""
+    rho = 0.0
+    for y in states:
+        J = model.jacobian(params, y)
+        rho = max(rho, float(np.max(np.abs(np.linalg.eigvals(J)))))
+    return rho
+
+
+def max_step_for(model, params, y0: np.ndarray, t_end: float, settings: SolverSettings) -> float:
+    """The step-size cap of one trajectory under ``settings`` (see the module docstring)."""
+    h = t_end / 10.0  # ode45's default MaxStep
+    if settings.max_step is not None:
+        h = min(h, settings.max_step)
+    if settings.linear_step_cap:
+        states = [np.asarray(y0, dtype=float)]
+        if params.B > 0.0:
+            for x in (0.0, math.pi / params.B):  # a peak and a trough
+                s = np.zeros_like(states[0])
+                s[0] = x
+                states.append(s)
+        rho = spectral_radius(model, params, states)
+        if rho > 0.0:
+            h = min(h, CAP_FACTOR / rho)
+    return h
