@@ -174,6 +174,7 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
     xmin = np.inf
     xmax = -np.inf
     max_abs_early = 0.0
+    max_abs_late = 0.0
     t_half = t_window + 0.5 * (t_end - t_window)
     n_max = 0
     lyap_sum = 0.0
@@ -352,6 +353,8 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
             vmax = max(vmax, ynew[1])
             if t_new <= t_half:
                 max_abs_early = max(max_abs_early, abs(ynew[1]))
+            else:
+                max_abs_late = max(max_abs_late, abs(ynew[1]))
             # interior extrema of X: sign changes of the slope on 3 sub-intervals
             a = th0
             sa = dense_slope(rc, a, 1)
@@ -366,6 +369,8 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
                     te = t + th * h
                     if te <= t_half:
                         max_abs_early = max(max_abs_early, abs(v))
+                    else:
+                        max_abs_late = max(max_abs_late, abs(v))
                     if sa > 0.0 and n_ring > 0:  # a maximum
                         row = n_max % n_ring
                         ring[row, 0] = te
@@ -423,6 +428,7 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
     feats[L.N_MAXIMA] = n_max
     feats[L.MAX_ABS_X_EARLY] = max_abs_early
     feats[L.LYAP_TIME] = lyap_time
+    feats[L.MAX_ABS_X_LATE] = max_abs_late
     if with_lyapunov and lyap_time > 0.0:
         feats[L.LYAPUNOV] = lyap_sum / lyap_time
     return status

@@ -29,11 +29,13 @@ LYAPUNOV = 14             # largest Lyapunov exponent on the window (NaN when no
 N_MAXIMA = 15             # number of local maxima of X found on the window
 MAX_ABS_X_EARLY = 16      # max |X| on the first half of the window (transient detection)
 LYAP_TIME = 17            # time span over which LYAPUNOV was accumulated
-N_FEATURES = 18
+MAX_ABS_X_LATE = 18       # max |X| on the second half of the window (transient detection)
+N_FEATURES = 19
 
 FEATURE_NAMES = (
     "status", "steps_accepted", "steps_rejected", "t_final", "x_window_start", "x_final",
     "mean_velocity", "sample_mean_velocity", "sample_mean_velocity_run", "max_abs_X",
     "x_min", "x_max", "X_min", "X_max", "lyapunov", "n_maxima", "max_abs_X_early", "lyapunov_time",
+    "max_abs_X_late",
 )
 assert len(FEATURE_NAMES) == N_FEATURES

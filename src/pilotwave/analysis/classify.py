@@ -1,0 +1,150 @@
+"""Behaviour classification: one pure function of the features (paper Sec. IV, DESIGN Sec. 4).
+
+Every threshold lives in ``Thresholds`` with the reason for its value. The features are stored
+beside the class, so a map can be re-classified with other thresholds without integrating again
+(``classify(features, Thresholds(...))``).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+class Behavior(enum.IntEnum):
+    """The paper's four long-time behaviours, plus a failed integration."""
+
+    stationary = 0       # particle at rest in a well (blue)
+    back_and_forth = 1   # trapped, oscillating about a fixed location (red)
+    runaway = 2          # oscillating with a net drift (yellow)
+    irregular = 3        # chaotic, diffusive (purple)
+    diverged = 4         # non-finite state, step-size underflow or step budget exhausted
+
+
+class Flag(enum.IntFlag):
+    """Qualifiers stored beside the class (an int bit field)."""
+
+    none = 0
+    quasi_periodic = 1        # no period found but the Lyapunov exponent says not chaotic
+    departing = 2             # still at rest in the first half of the window, moving later
+    decaying = 4              # amplitude still decaying on the window (long transient)
+    unconfirmed = 8           # not periodic and no Lyapunov exponent computed to check chaos
+    few_maxima = 16           # too few velocity maxima for the period test
+    lyapunov_disagrees = 32   # periodic return map but a clearly positive Lyapunov exponent
+    steady = 64               # moving at constant velocity without oscillation (e.g. A = 0)
+
+
+COLORS = {
+    # the paper's colours (Figs. 3, 5, 6, 7)
+    Behavior.stationary: "#1f4fd6",      # blue
+    Behavior.back_and_forth: "#d62728",  # red
+    Behavior.runaway: "#f2c200",         # yellow
+    Behavior.irregular: "#7b2d9e",       # purple
+    Behavior.diverged: "#222222",        # black
+}
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    # max |X| on the window below which the particle is at rest. At rtol 1e-3 (ode45's
+    # default) a stable trough sits at |X| ~ 1e-6 to 2e-5 (integrator noise); any unsteady
+    # state of this system has |X| of order 0.1 or more. 1e-3 is 50x above the noise floor.
+    stationary_velocity: float = 1e-3
+    # Lyapunov exponent above which a non-periodic trajectory is chaotic. The window estimate
+    # of a periodic or quasi-periodic orbit is |lambda| < ~0.005 (the tangent vector's O(1)
+    # oscillation over a window of 1000); the paper's chaotic walkers have lambda >= ~0.05.
+    chaos_lyapunov: float = 0.02
+    # A non-periodic, non-chaotic (quasi-periodic) orbit that moves more than this many
+    # wavelengths on the window is a runaway walker, otherwise a back-and-forth walker.
+    runaway_wavelengths: float = 4.0
+    # |mean velocity| of a free (B = 0 or no oscillation) walker that counts as a net drift.
+    drift_velocity: float = 1e-3
+    # late/early ratio of max |X| below which the motion is still decaying (a long transient).
+    decay_ratio: float = 0.5
+    # a steady walker has velocity oscillations below this fraction of its speed.
+    steady_ripple: float = 1e-3
+
+    def as_attrs(self) -> dict[str, float]:
+        return {f"threshold_{k}": v for k, v in asdict(self).items()}
+
+
+def classify(f: dict[str, np.ndarray], thresholds: Thresholds = Thresholds()) -> tuple[np.ndarray, np.ndarray]:
+    """Classes and flags from features (arrays of any common shape).
+
+    Needs: ``status, max_abs_X, max_abs_X_early, max_abs_X_late, X_min, X_max, mean_velocity,
+    lyapunov, n_maxima, maxima_per_period, x_shift_per_period, wavelength, x_window_start,
+    x_final``. Returns (behavior int8, flags int16).
+    """
+    th = thresholds
+    g = {k: np.asarray(v) for k, v in f.items()}
+    shape = np.broadcast(*[g[k] for k in ("status", "max_abs_X", "maxima_per_period")]).shape
+    beh = np.full(shape, Behavior.irregular, dtype=np.int8)
+    flags = np.zeros(shape, dtype=np.int16)
+
+    lyap = g["lyapunov"]
+    has_lyap = np.isfinite(lyap)
+    chaotic = has_lyap & (lyap > th.chaos_lyapunov)
+    p = g["maxima_per_period"]
+    periodic = p > 0
+    wavelength = g["wavelength"]
+    finite_wl = np.isfinite(wavelength)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n_shift = np.where(finite_wl, np.round(g["x_shift_per_period"] / wavelength), 0.0)
+        moved = g["x_final"] - g["x_window_start"]
+        moved_wl = np.where(finite_wl, np.abs(moved) / wavelength, np.inf * np.abs(moved))
+        ripple = (g["X_max"] - g["X_min"]) / np.maximum(g["max_abs_X"], 1e-300)
+    drifting_free = np.abs(g["mean_velocity"]) > th.drift_velocity
+
+    # periodic orbits: runaway when the return shifts x by n != 0 wavelengths
+    per_runaway = periodic & np.where(finite_wl, n_shift != 0,
+                                      np.abs(g["x_shift_per_period"]) > th.drift_velocity)
+    beh[periodic] = Behavior.back_and_forth
+    beh[per_runaway] = Behavior.runaway
+    flags[periodic & chaotic] |= Flag.lyapunov_disagrees
+
+    # not periodic: steady walker, quasi-periodic (Lyapunov ~ 0) or chaotic
+    aper = ~periodic
+    steady = aper & (ripple < th.steady_ripple) & drifting_free
+    beh[steady] = Behavior.runaway
+    flags[steady] |= Flag.steady
+    few = aper & ~steady & (g["n_maxima"] < 4)
+    flags[few] |= Flag.few_maxima
+    quasi = aper & ~steady & has_lyap & ~chaotic
+    flags[quasi] |= Flag.quasi_periodic
+    beh[quasi] = np.where(moved_wl[quasi] > th.runaway_wavelengths, Behavior.runaway,
+                          Behavior.back_and_forth)
+    flags[aper & ~steady & ~has_lyap] |= Flag.unconfirmed
+
+    # transients
+    early, late = g["max_abs_X_early"], g["max_abs_X_late"]
+    flags[(early < th.stationary_velocity) & (late >= th.stationary_velocity)] |= Flag.departing
+    decaying = (late < th.decay_ratio * early) & aper
+    flags[decaying] |= Flag.decaying
+
+    # at rest: overrides everything above
+    rest = g["max_abs_X"] < th.stationary_velocity
+    beh[rest] = Behavior.stationary
+    flags[rest] = 0
+
+    beh[g["status"] != 0] = Behavior.diverged
+    return beh, flags
+
+
+def behavior_name(code: int) -> str:
+    return Behavior(int(code)).name
+
+
+def cf_attrs() -> dict[str, object]:
+    """CF-convention attributes of the stored ``behavior`` variable."""
+    return {
+        "flag_values": np.array([b.value for b in Behavior], dtype=np.int8),
+        "flag_meanings": " ".join(b.name for b in Behavior),
+        "long_name": "long-time behaviour of the wave-particle entity",
+        "colors": " ".join(COLORS[b] for b in Behavior),
+    }
+
+
+def flag_names(bits: int) -> list[str]:
+    return [f.name for f in Flag if f.value and bits & f.value]

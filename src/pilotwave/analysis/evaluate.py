@@ -1,0 +1,201 @@
+"""From parameter points to classified features: the unit of work of `classify` and sweeps."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model import InitialCondition, Params, get_model
+from ..simulation import DEFAULT_DT_OUT, DEFAULT_RING, DEFAULT_T_END, DEFAULT_WINDOW, check_times, run_batch
+from ..solvers import layout as L
+from ..solvers.presets import SolverSettings, max_step_for, resolve_settings
+from .classify import Thresholds, classify
+from .periodicity import period_test_batch, return_tolerance, wavelength_of
+
+SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0")
+N_MAXIMA_STORED = 16    # local maxima of X kept per point (bifurcation diagrams)
+
+# Scalar outputs per point, in storage order, with units/meaning for the store's attributes.
+OUTPUTS: dict[str, str] = {
+    "behavior": "class code (see flag_meanings)",
+    "flags": "qualifier bit field (see pilotwave.analysis.Flag)",
+    "mean_velocity": "time mean of X on the window, (x(t_end) - x(t_w)) / (t_end - t_w)",
+    "sample_mean_velocity": "mean of X over uniform samples on the window",
+    "sample_mean_velocity_run": "mean of X over uniform samples on [0, t_end] (paper's <X>)",
+    "drift_velocity": "x shift per period / period for periodic orbits, else mean_velocity",
+    "lyapunov": "largest Lyapunov exponent on the window (variational equations)",
+    "period": "period of the orbit (time), NaN if not periodic",
+    "maxima_per_period": "local maxima of X per period (0: no period found)",
+    "wavelengths_per_period": "x shift per period in wavelengths 2 pi/B (integer), NaN if aperiodic",
+    "x_shift_per_period": "x shift per period",
+    "return_distance": "relative return-map distance at the detected (or best) period",
+    "max_abs_X": "max |X| on the window",
+    "max_abs_X_early": "max |X| on the first half of the window",
+    "max_abs_X_late": "max |X| on the second half of the window",
+    "x_range": "max x - min x on the window",
+    "x_min": "min x on the window", "x_max": "max x on the window",
+    "X_min": "min X on the window", "X_max": "max X on the window",
+    "n_maxima": "local maxima of X found on the window",
+    "status": "0 ok, 1 non-finite, 2 step underflow, 3 step budget exhausted",
+    "steps_accepted": "accepted steps", "steps_rejected": "rejected steps",
+}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything about a run except the swept/fixed physical quantities."""
+
+    model: str = "full"
+    ic: str = "stationary"
+    perturbation: float = 0.0
+    t_end: float = DEFAULT_T_END
+    window: float = DEFAULT_WINDOW
+    dt_out: float = DEFAULT_DT_OUT
+    settings: SolverSettings = field(default_factory=resolve_settings)
+    lyapunov: bool = True
+    thresholds: Thresholds = field(default_factory=Thresholds)
+
+    def __post_init__(self) -> None:
+        get_model(self.model)
+        InitialCondition(kind=self.ic, X0=0.0 if self.ic == "custom" else None)
+        check_times(self.t_end, self.dt_out, self.window)
+
+    @property
+    def t_window(self) -> float:
+        return self.window * self.t_end
+
+    def as_attrs(self) -> dict[str, object]:
+        attrs: dict[str, object] = {
+            "model": self.model, "initial_condition": self.ic, "perturbation": self.perturbation,
+            "t_end": self.t_end, "window_fraction": self.window, "t_window": self.t_window,
+            "dt_out": self.dt_out, "lyapunov_computed": int(self.lyapunov),
+            "return_tolerance": return_tolerance(self.settings.rtol),
+        }
+        attrs.update(self.settings.as_attrs())
+        attrs.update(self.thresholds.as_attrs())
+        return attrs
+
+
+def point_ic(config: RunConfig, x0: float | None, X0: float | None) -> InitialCondition:
+    if config.ic == "custom":
+        return InitialCondition("custom", x0=x0, X0=0.0 if X0 is None else X0,
+                                perturbation=config.perturbation)
+    if x0 is not None or X0 is not None:
+        raise ParameterError("ic", config.ic, "x0/X0 can only be set (or swept) with --ic custom")
+    return InitialCondition(config.ic, perturbation=config.perturbation)
+
+
+def prepare(points: dict[str, np.ndarray], config: RunConfig):
+    """Validated packed parameters, initial states and step caps of N points."""
+    model = get_model(config.model)
+    unknown = set(points) - set(SWEEPABLE)
+    if unknown:
+        raise ParameterError("point", sorted(unknown)[0], f"must be one of {', '.join(SWEEPABLE)}")
+    for name in ("sigma", "r", "A", "B"):
+        if name not in points:
+            raise ParameterError(name, None, "is required")
+    N = len(np.atleast_1d(points["sigma"]))
+    cols = {k: np.broadcast_to(np.asarray(v, dtype=float), (N,)) for k, v in points.items()}
+    P, Y0, H = [], [], []
+    for j in range(N):
+        params = Params(cols["sigma"][j], cols["r"][j], cols["A"][j], cols["B"][j])
+        ic = point_ic(config, cols["x0"][j] if "x0" in cols else None,
+                      cols["X0"][j] if "X0" in cols else None)
+        y0 = model.initial_state(params, ic)
+        P.append(model.pack(params))
+        Y0.append(y0)
+        H.append(max_step_for(model, params, y0, config.t_end, config.settings))
+    return model, np.array(P), np.array(Y0), np.array(H), cols
+
+
+def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig()) -> dict[str, np.ndarray]:
+    """Integrate and classify N points; returns named 1-D arrays (plus ``maxima_X`` (N, 16),
+    ``final_state`` (N, dim)).
+
+    ``points`` maps names among A, B, sigma, r, x0, X0 to arrays of length N (or scalars).
+    """
+    model, P, Y0, H, cols = prepare(points, config)
+    N = Y0.shape[0]
+    res = run_batch(model, P, Y0, H, t_end=config.t_end, t_window=config.t_window,
+                    settings=config.settings, dt_out=config.dt_out, lyapunov=config.lyapunov,
+                    ring_size=DEFAULT_RING)
+    return features_from_batch(res, cols["B"], config, model.dim)
+
+
+def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict[str, np.ndarray]:
+    F = res.features
+    N = F.shape[0]
+    wl = wavelength_of(B)
+    per = np.zeros((N, 4))
+    if N:
+        period_test_batch(res.maxima, F[:, L.N_MAXIMA], wl, return_tolerance(config.settings.rtol), per)
+    f = {name: F[:, i] for i, name in enumerate(L.FEATURE_NAMES)}
+    p = per[:, 0].astype(np.int32)
+    periodic = p > 0
+    f["maxima_per_period"] = p
+    f["period"] = np.where(periodic, per[:, 1], np.nan)
+    f["x_shift_per_period"] = np.where(periodic, per[:, 2], np.nan)
+    f["return_distance"] = per[:, 3]
+    f["wavelength"] = wl
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f["wavelengths_per_period"] = np.where(periodic & np.isfinite(wl),
+                                               np.round(per[:, 2] / wl), np.nan)
+        f["drift_velocity"] = np.where(periodic, per[:, 2] / per[:, 1], f["mean_velocity"])
+    f["x_range"] = f["x_max"] - f["x_min"]
+    beh, flags = classify(f, config.thresholds)
+    out = {name: np.asarray(f[name]) for name in OUTPUTS if name in f}
+    out["behavior"] = beh
+    out["flags"] = flags
+    out["status"] = F[:, L.STATUS].astype(np.int8)
+    out["n_maxima"] = F[:, L.N_MAXIMA].astype(np.int64)
+    out["steps_accepted"] = F[:, L.STEPS_ACCEPTED].astype(np.int64)
+    out["steps_rejected"] = F[:, L.STEPS_REJECTED].astype(np.int64)
+    out["maxima_X"] = last_maxima_X(res.maxima, F[:, L.N_MAXIMA].astype(np.int64))
+    out["final_state"] = res.final_state
+    return out
+
+
+def last_maxima_X(rings: np.ndarray, n_max: np.ndarray, k: int = N_MAXIMA_STORED) -> np.ndarray:
+    """The last ``k`` local maxima of X per trajectory, oldest first, NaN-padded."""
+    N, K = rings.shape[0], rings.shape[1]
+    out = np.full((N, k), np.nan)
+    for j in range(N):
+        m = int(min(n_max[j], K))
+        if m == 0:
+            continue
+        start = n_max[j] % K if n_max[j] > K else 0
+        order = (start + np.arange(m)) % K
+        vals = rings[j, order, 2]
+        take = vals[-k:]
+        out[j, k - len(take):] = take
+    return out
+
+
+def classify_point(params: Params, ic: InitialCondition | str = "stationary",
+                   config: RunConfig = RunConfig()) -> dict[str, object]:
+    """Classify one trajectory; returns the ``classify --json`` dictionary (DESIGN Sec. 6)."""
+    from .classify import Behavior, flag_names
+
+    ic = ic if isinstance(ic, InitialCondition) else InitialCondition(ic)
+    cfg = RunConfig(**{**{k: getattr(config, k) for k in config.__dataclass_fields__},
+                       "ic": ic.kind, "perturbation": ic.perturbation})
+    pts: dict[str, np.ndarray] = {k: np.array([v]) for k, v in params.as_dict().items()}
+    if ic.kind == "custom":
+        if ic.x0 is not None:
+            pts["x0"] = np.array([ic.x0])
+        pts["X0"] = np.array([ic.X0])
+    out = evaluate_points(pts, cfg)
+    res: dict[str, object] = {}
+    for name in OUTPUTS:
+        v = out[name][0]
+        res[name] = v.item() if hasattr(v, "item") else v
+    res["behavior"] = Behavior(int(out["behavior"][0])).name
+    res["flags"] = flag_names(int(out["flags"][0]))
+    res["maxima_X"] = [float(v) for v in out["maxima_X"][0] if math.isfinite(v)]
+    res["final_state"] = [float(v) for v in out["final_state"][0]]
+    res["x_range"] = [float(out["x_min"][0]), float(out["x_max"][0])]
+    res["x_range_length"] = float(out["x_range"][0])
+    return res
