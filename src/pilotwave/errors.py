@@ -15,7 +15,10 @@ class ParameterError(ValueError):
         self.name = name
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{name} = {value!r} is invalid: {allowed}")
+        if value is None:
+            super().__init__(f"{name} {allowed}")
+        else:
+            super().__init__(f"{name} = {value!r} is invalid: {allowed}")
 
 
 def check_finite(name: str, value: float) -> float:

@@ -148,6 +148,10 @@ def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
     feats = np.zeros(L.N_FEATURES)
     ring = np.full((ring_size, model.dim + 1), np.nan)
     p = model.pack(params)
+    # compile (or load from the cache) outside the timed region: a few steps on a copy
+    integrate(model.rhs, model.jvp, y.copy(), p, min(t_end, 1e-3), t_w, settings.rtol,
+              settings.atol, h_max, dt, settings.max_steps, lyapunov, samples[:0],
+              np.zeros(L.N_FEATURES), ring.copy())
     t0 = time.perf_counter()
     integrate(model.rhs, model.jvp, y, p, t_end, t_w, settings.rtol, settings.atol, h_max, dt,
               settings.max_steps, lyapunov, samples, feats, ring)

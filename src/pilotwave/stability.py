@@ -231,12 +231,15 @@ def eigenvalues(params: Params, k: int = 1, model: str | Model = "full") -> np.n
 
 
 def _discriminant(coeffs: tuple[float, ...]) -> float:
-    """Standard discriminant of a monic cubic or quadratic (> 0: distinct real roots)."""
+    """Standard discriminant of a monic cubic or quadratic (> 0: distinct real roots).
+
+    Products, not ``**``: a float power raises OverflowError where a product gives inf.
+    """
     if len(coeffs) == 3:
         _, p, q = coeffs
         return p * p - 4.0 * q
     _, a1, a2, a3 = coeffs
-    return (a1**2 * a2**2 - 4.0 * a2**3 - 4.0 * a1**3 * a3 - 27.0 * a3**2
+    return (a1 * a1 * a2 * a2 - 4.0 * a2 * a2 * a2 - 4.0 * a1 * a1 * a1 * a3 - 27.0 * a3 * a3
             + 18.0 * a1 * a2 * a3)
 
 
@@ -248,6 +251,7 @@ def discriminant(params: Params, k: int = 1, model: str | Model = "full") -> flo
     a3 = -(-1)^k AB sigma. The paper states the odd-k case (a2 = sigma (1 - r + AB),
     a3 = AB sigma); this is the standard cubic discriminant, prod_{i<j} (l_i - l_j)^2, so
     Delta < 0: one real root and a complex pair; Delta > 0: three distinct real roots.
+    For even k, p(-1) = sigma r >= 0 > p(0) = -AB sigma, so the roots are always real.
     Low-memory model: p^2 - 4q of the quadratic, same sign meaning.
     """
     delta = _discriminant(characteristic_polynomial(params, k, model).factor)

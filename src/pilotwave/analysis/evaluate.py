@@ -97,8 +97,13 @@ def prepare(points: dict[str, np.ndarray], config: RunConfig):
     for name in ("sigma", "r", "A", "B"):
         if name not in points:
             raise ParameterError(name, None, "is required")
-    N = len(np.atleast_1d(points["sigma"]))
-    cols = {k: np.broadcast_to(np.asarray(v, dtype=float), (N,)) for k, v in points.items()}
+    try:
+        arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in points.items()}
+        N = int(np.broadcast_shapes(*(a.shape for a in arrays.values()))[0])
+    except (TypeError, ValueError):
+        raise ParameterError("points", {k: np.shape(v) for k, v in points.items()},
+                             "must be numbers or 1-D arrays of one common length") from None
+    cols = {k: np.broadcast_to(a, (N,)) for k, a in arrays.items()}
     P, Y0, H = [], [], []
     for j in range(N):
         params = Params(cols["sigma"][j], cols["r"][j], cols["A"][j], cols["B"][j])

@@ -7,12 +7,18 @@ from __future__ import annotations
 
 import sys
 
-import click
 import typer
 
 from ..errors import ParameterError
 from .app import app
 from . import commands  # noqa: F401  (registers the commands on ``app``)
+
+try:  # typer >= 0.16 ships its own copy of click
+    from typer._click import exceptions as _cex
+except ImportError:  # pragma: no cover - older typer uses click itself
+    from click import exceptions as _cex
+
+_NO_ARGS = tuple(getattr(_cex, n) for n in ("NoArgsIsHelpError", "NoArgsIsHelp") if hasattr(_cex, n))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -22,16 +28,16 @@ def main(argv: list[str] | None = None) -> None:
         rc = command.main(args=argv, prog_name="pilotwave", standalone_mode=False)
     except ParameterError as exc:
         _fail(str(exc))
-    except click.exceptions.NoArgsIsHelp as exc:  # pragma: no cover - click prints help itself
+    except _NO_ARGS:  # the help text has been printed already
         sys.exit(0)
-    except click.exceptions.UsageError as exc:
+    except _cex.UsageError as exc:
         _fail(exc.format_message().replace("\n", " "))
-    except click.exceptions.Abort:
-        sys.stderr.write("pilotwave: aborted\n")
+    except (_cex.Abort, KeyboardInterrupt):
+        sys.stderr.write("pilotwave: interrupted\n")
         sys.exit(130)
-    except click.exceptions.Exit as exc:
+    except _cex.Exit as exc:
         sys.exit(exc.exit_code)
-    except click.exceptions.ClickException as exc:
+    except _cex.ClickException as exc:
         _fail(exc.format_message().replace("\n", " "))
     sys.exit(rc if isinstance(rc, int) else 0)
 

@@ -17,6 +17,11 @@ app = typer.Typer(
 )
 
 
+@app.callback()
+def _root() -> None:
+    """Dynamics of a walking-droplet wave-particle entity in a sinusoidal potential."""
+
+
 def emit_json(obj: dict[str, Any]) -> None:
     """Print exactly one JSON object on stdout (the --json contract of DESIGN Sec. 6)."""
     sys.stdout.write(json.dumps(obj, allow_nan=True, default=_jsonable) + "\n")

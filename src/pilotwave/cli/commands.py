@@ -1,3 +1,4 @@
 """Import every command module so that each registers itself on ``app``."""
 
+from . import simulate_cmd  # noqa: F401
 from . import stability_cmd  # noqa: F401

@@ -1,0 +1,37 @@
+"""Option declarations shared by the commands (one definition each, DESIGN Sec. 6)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+
+Sigma = Annotated[Optional[float], typer.Option("--sigma", help="inverse dimensionless mass sigma (> 0)")]
+R = Annotated[Optional[float], typer.Option("--r", help="wave-memory force coefficient r (>= 0)")]
+A = Annotated[Optional[float], typer.Option("--A", help="sinusoidal force amplitude A (>= 0)")]
+B = Annotated[Optional[float], typer.Option("--B", help="wavelength ratio B (> 0 where pi/B is used)")]
+Model = Annotated[str, typer.Option("--model", help="full (eq. 3) or lowmemory (eqs. 8-9)")]
+IC = Annotated[str, typer.Option("--ic", help="stationary | walker | custom")]
+X0pos = Annotated[Optional[float], typer.Option("--x0", help="initial position (custom IC; default pi/B)")]
+X0vel = Annotated[Optional[float], typer.Option("--X0", help="initial velocity (custom IC: (x0, X0, X0, X0^2))")]
+Perturbation = Annotated[float, typer.Option("--perturbation", help="offset added to the initial X")]
+TEnd = Annotated[float, typer.Option("--t-end", help="end time of the integration")]
+DtOut = Annotated[float, typer.Option("--dt-out", help="spacing of the uniform output grid")]
+Preset = Annotated[str, typer.Option("--preset", help="paper (ode45 defaults) | default | reference")]
+Rtol = Annotated[Optional[float], typer.Option("--rtol", help="relative tolerance (overrides the preset)")]
+Atol = Annotated[Optional[float], typer.Option("--atol", help="absolute tolerance (overrides the preset)")]
+MaxStep = Annotated[Optional[float], typer.Option("--max-step", help="largest step size")]
+Window = Annotated[float, typer.Option("--window", help="fraction of the run before the analysis window")]
+Json = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
+Lyapunov = Annotated[bool, typer.Option("--lyapunov/--no-lyapunov", help="compute the largest Lyapunov exponent")]
+
+
+def params_from(sigma: float | None, r: float | None, A: float | None, B: float | None):
+    """Params from the four options; a missing one is a named error."""
+    from ..errors import ParameterError
+    from ..model import Params
+
+    for name, value in (("sigma", sigma), ("r", r), ("A", A), ("B", B)):
+        if value is None:
+            raise ParameterError(name, None, f"is required (--{name})")
+    return Params(sigma, r, A, B)

@@ -1,0 +1,184 @@
+"""Classification against the behaviours the paper names (Sec. IV, Figs. 3, 4, 6, 8)."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+
+from pilotwave.analysis import Behavior, Flag, RunConfig, Thresholds, classify, classify_point, evaluate_points
+from pilotwave.analysis.lyapunov import lyapunov_two_trajectory
+from pilotwave.model import Params
+from pilotwave.solvers import resolve_settings
+
+# (A, B, sigma, r) -> behaviour, from the captions of Figs. 3 and 4 (IC stationary, t = 2000)
+PAPER_POINTS = [
+    ((1, 5, 8, 15), "back_and_forth"),      # Fig. 3(d)
+    ((1, 5, 20, 15), "runaway"),            # Fig. 3(e)
+    ((1, 5, 4.5, 19.5), "irregular"),       # Fig. 3(f)
+    ((1, 5, 10, 10), "back_and_forth"),     # Fig. 4(a), multi-loop orbit
+    ((1, 5, 10, 40), "irregular"),          # Fig. 4(b), Lorenz-like attractor
+    ((1.05, 9, 10, 10), "irregular"),       # Fig. 4(c), stays in a well, then jumps
+    ((0.6, 1.55, 10, 10), "irregular"),     # Fig. 4(d), hops between pairs of wells
+]
+CHAOTIC = [p for p, b in PAPER_POINTS if b == "irregular"]
+
+
+def params(point) -> Params:
+    A, B, sigma, r = point
+    return Params(sigma, r, A, B)
+
+
+def cfg(preset: str = "default", **kw) -> RunConfig:
+    return RunConfig(settings=resolve_settings(preset), **kw)
+
+
+@pytest.mark.parametrize("point,expected", PAPER_POINTS, ids=[str(p) for p, _ in PAPER_POINTS])
+def test_paper_behaviours_default_preset(point, expected):
+    res = classify_point(params(point), "stationary", cfg())
+    assert res["behavior"] == expected
+    if expected == "irregular":
+        assert res["lyapunov"] > 0.04, res["lyapunov"]
+    else:
+        assert abs(res["lyapunov"]) < 0.01
+        assert res["maxima_per_period"] > 0
+
+
+def test_multiloop_orbit_of_fig4a():
+    """Fig. 4(a): back-and-forth with complex oscillations: several maxima per period."""
+    res = classify_point(params((1, 5, 10, 10)), "stationary", cfg())
+    assert res["maxima_per_period"] >= 3
+    assert res["wavelengths_per_period"] == 0
+    # amplitude of the order of the self-generated wavelength 2 pi (paper Sec. IV)
+    assert 2.0 < res["x_range_length"] < 4 * 2 * np.pi
+
+
+def test_runaway_drifts_an_integer_number_of_wavelengths():
+    # t_end 4000: at 2000 the window still holds ~0.1 % of transient in the time mean
+    res = classify_point(params((1, 5, 20, 15)), "stationary", cfg(t_end=4000.0))
+    assert res["wavelengths_per_period"] != 0
+    wl = 2 * np.pi / 5
+    assert res["drift_velocity"] == pytest.approx(res["wavelengths_per_period"] * wl / res["period"])
+    # the time mean over the window agrees with the periodic drift
+    assert res["mean_velocity"] == pytest.approx(res["drift_velocity"], rel=1e-4)
+
+
+@pytest.mark.parametrize("preset", ["paper", "reference"])
+def test_paper_behaviours_other_presets(preset):
+    got = {p: classify_point(params(p), "stationary", cfg(preset))["behavior"] for p, _ in PAPER_POINTS}
+    assert got == {p: b for p, b in PAPER_POINTS}
+
+
+def test_multistability_stationary_and_walker_coexist():
+    """(sigma, r) = (10, 10), AB > 9.9 so the trough is linearly stable (r < r_c, eq. 5):
+    the stationary IC stays put while the free-walker IC keeps running (Fig. 6b)."""
+    from pilotwave.stability import critical_r
+
+    for A, B in [(2.0, 6.0), (2.0, 5.0), (1.5, 7.0)]:
+        assert critical_r(10.0, A, B) > 10.0
+        p = Params(10.0, 10.0, A, B)
+        assert classify_point(p, "stationary", cfg())["behavior"] == "stationary"
+        walk = classify_point(p, "walker", cfg())
+        assert walk["behavior"] == "runaway"
+        assert abs(walk["mean_velocity"]) == pytest.approx(3.0, rel=0.05)  # sqrt(r - 1)
+
+
+def test_lowmemory_is_never_irregular():
+    """A 2-D autonomous flow cannot be chaotic (Poincare-Bendixson, paper Sec. IV.A)."""
+    A, B = np.meshgrid(np.linspace(0.05, 2.0, 20), np.linspace(0.1, 10.0, 20), indexing="ij")
+    out = evaluate_points({"A": A.ravel(), "B": B.ravel(), "sigma": 5.0, "r": 5.0},
+                          cfg(model="lowmemory"))
+    beh = out["behavior"]
+    assert not np.any(beh == Behavior.irregular), np.unique(beh, return_counts=True)
+    assert not np.any(beh == Behavior.diverged)
+    # r = 5 > e: the trough is unstable, only the two unsteady classes of Fig. 8 appear
+    assert set(np.unique(beh)) <= {Behavior.back_and_forth, Behavior.runaway}
+    assert np.all(np.abs(out["lyapunov"]) < 0.02)
+
+
+def test_lowmemory_stable_below_r_equals_e():
+    res = classify_point(Params(5.0, 2.5, 1.0, 2.0), "stationary", cfg(model="lowmemory"))
+    assert res["behavior"] == "stationary"
+
+
+def _mixed_points():
+    rng = np.random.default_rng(7)
+    n = 24
+    return {"A": rng.uniform(0.3, 2.0, n), "B": rng.uniform(0.5, 8.0, n),
+            "sigma": rng.uniform(3, 25, n), "r": rng.uniform(5, 30, n)}
+
+
+def test_determinism_threads_and_order():
+    pts = _mixed_points()
+    config = cfg(t_end=600.0)
+    threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = evaluate_points(pts, config)
+        numba.set_num_threads(max(2, threads))
+        two = evaluate_points(pts, config)
+    finally:
+        numba.set_num_threads(threads)
+    perm = np.random.default_rng(1).permutation(len(pts["A"]))
+    shuffled = evaluate_points({k: v[perm] for k, v in pts.items()}, config)
+    for name in ("behavior", "lyapunov", "mean_velocity", "sample_mean_velocity", "period",
+                 "maxima_X", "final_state", "steps_accepted"):
+        np.testing.assert_array_equal(one[name], two[name], err_msg=name)
+        np.testing.assert_array_equal(one[name][perm], shuffled[name], err_msg=name)
+
+
+@pytest.mark.parametrize("point", [(1, 5, 8, 15), (1, 5, 20, 15), (1, 5, 10, 10)])
+def test_periodic_lyapunov_near_zero(point):
+    res = classify_point(params(point), "stationary", cfg("reference"))
+    assert abs(res["lyapunov"]) < 0.01
+
+
+@pytest.mark.parametrize("point", CHAOTIC, ids=[str(p) for p in CHAOTIC])
+def test_variational_lyapunov_matches_two_trajectory(point):
+    """Variational (kernel) and two-trajectory estimates within 10 %; a long window (5000)
+    keeps the sampling noise of the chaotic average below a few per cent."""
+    from pilotwave.simulation import trajectory
+
+    p = params(point)
+    t_end, window = 6000.0, 1.0 / 6.0
+    var = trajectory(p, "stationary", t_end=t_end, window=window, dt_out=None,
+                     preset="reference", lyapunov=True).feature("lyapunov")
+    two = lyapunov_two_trajectory(p, t_end=t_end, window=window)
+    assert var > 0.04
+    assert two == pytest.approx(var, rel=0.10)
+
+
+def _features(**kw):
+    base = dict(status=0, max_abs_X=1.0, max_abs_X_early=1.0, max_abs_X_late=1.0, X_min=-1.0,
+                X_max=1.0, mean_velocity=0.0, lyapunov=0.0, n_maxima=100,
+                maxima_per_period=1, x_shift_per_period=0.0, wavelength=1.0,
+                x_window_start=0.0, x_final=0.0)
+    base.update(kw)
+    return {k: np.array([v]) for k, v in base.items()}
+
+
+def test_classifier_rules():
+    """The pure classifier on hand-made features: every rule and flag."""
+    c = lambda **kw: tuple(int(v[0]) for v in classify(_features(**kw)))  # noqa: E731
+    assert c() == (Behavior.back_and_forth, 0)
+    assert c(x_shift_per_period=2.0)[0] == Behavior.runaway
+    assert c(max_abs_X=5e-4, max_abs_X_early=5e-4, max_abs_X_late=1e-5) == (Behavior.stationary, 0)
+    assert c(status=1)[0] == Behavior.diverged
+    irr = c(maxima_per_period=0, lyapunov=0.3)
+    assert irr == (Behavior.irregular, 0)
+    quasi = c(maxima_per_period=0, lyapunov=0.001)
+    assert quasi == (Behavior.back_and_forth, Flag.quasi_periodic)
+    quasi_run = c(maxima_per_period=0, lyapunov=0.001, x_final=50.0)
+    assert quasi_run == (Behavior.runaway, Flag.quasi_periodic)
+    unconf = c(maxima_per_period=0, lyapunov=np.nan)
+    assert unconf == (Behavior.irregular, Flag.unconfirmed)
+    steady = c(maxima_per_period=0, n_maxima=0, X_min=2.999999, X_max=3.0, max_abs_X=3.0,
+               mean_velocity=3.0, wavelength=np.inf)
+    assert steady == (Behavior.runaway, Flag.steady)
+    dep = c(max_abs_X_early=1e-6)
+    assert dep[1] & Flag.departing
+    dec = c(maxima_per_period=0, lyapunov=0.0, max_abs_X_late=0.1)
+    assert dec[1] & Flag.decaying
+    assert c(lyapunov=0.5)[1] & Flag.lyapunov_disagrees
+    # thresholds are parameters: re-classification without integrating
+    assert int(classify(_features(max_abs_X=0.5), Thresholds(stationary_velocity=1.0))[0][0]) == Behavior.stationary
