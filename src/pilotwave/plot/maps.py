@@ -23,6 +23,7 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 
 from .style import (behavior_cmap, behavior_handles, ic_kind, new_figure, param_text,
                     root_figure, styled, symbol)
@@ -250,6 +251,10 @@ def draw_stability_curve(ax: Axes, ds: xr.Dataset, x: str, y: str) -> Line2D | N
     pts = stability_curve_points(ds, x, y, xlim, ylim)
     if pts is None:
         return None
+    px, py = pts
+    visible = ((px >= min(xlim)) & (px <= max(xlim)) & (py >= min(ylim)) & (py <= max(ylim)))
+    if not visible.any():   # e.g. the hyperbola AB = c lies beyond the plotted (A, B) range
+        return None
     (line,) = ax.plot(*pts, label="linear stability, $r = r_c$", gid="stability_curve",
                       **STABILITY_STYLE)
     ax.set_xlim(xlim)
@@ -371,7 +376,7 @@ def velocity_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
     top = float(finite.max()) if finite.size else 1.0
     if not top > 0:
         top = 1.0
-    bounds = np.linspace(0.0, top, levels + 1)
+    bounds = MaxNLocator(levels).tick_values(0.0, top)
     label = speed_label(variable, normalise)
     if xc.size >= 2 and yc.size >= 2:
         art = ax.contourf(xc, yc, np.ma.masked_invalid(data), levels=bounds, cmap=cmap)

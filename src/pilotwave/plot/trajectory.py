@@ -18,11 +18,12 @@ import numpy as np
 import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from .style import new_figure, param_text, root_figure, styled
 
 MAX_POINTS = 20_000       # points handed to matplotlib per line
-MAX_POTENTIAL_LINES = 200  # beyond this the maxima lines would merge into a grey block
+LINES_PER_INCH = 18       # denser maxima lines would merge into a grey block
 TRAJECTORY_COLOR = "#1f4fd6"
 LINE_WIDTH = 0.8
 
@@ -102,13 +103,25 @@ def _title(ds: xr.Dataset) -> str:
     return text
 
 
+def auto_max_lines(ax: Axes) -> int:
+    """How many horizontal lines the axes can show apart (LINES_PER_INCH of its height)."""
+    fig = root_figure(ax)
+    height = ax.get_position().height * fig.get_figheight()
+    return max(8, int(LINES_PER_INCH * height))
+
+
 def draw_potential_maxima(ax: Axes, B: float, lo: float, hi: float,
-                          max_lines: int = MAX_POTENTIAL_LINES) -> int:
-    """Thin black lines at the maxima x = 2 k pi/B inside [lo, hi]; returns how many."""
+                          max_lines: int | None = None) -> int:
+    """Thin black lines at the maxima x = 2 k pi/B inside [lo, hi]; returns how many.
+
+    None are drawn when more than ``max_lines`` (default: ``auto_max_lines``) would show.
+    """
     if not (math.isfinite(B) and B > 0.0 and math.isfinite(lo) and math.isfinite(hi)):
         return 0
     lam = 2.0 * math.pi / B
     k = np.arange(math.ceil(lo / lam), math.floor(hi / lam) + 1)
+    if max_lines is None:
+        max_lines = auto_max_lines(ax)
     if k.size == 0 or k.size > max_lines:
         return 0
     lines = ax.hlines(k * lam, 0.0, 1.0, transform=ax.get_yaxis_transform(), colors="k",
@@ -123,12 +136,13 @@ def draw_potential_maxima(ax: Axes, B: float, lo: float, hi: float,
 
 @styled
 def space_time(ds: xr.Dataset, ax: Axes | None = None, t_range: TRange = None, *,
-               potential_lines: bool = True, max_lines: int = MAX_POTENTIAL_LINES,
+               potential_lines: bool = True, max_lines: int | None = None,
                color: str = TRAJECTORY_COLOR) -> Figure:
     """x_d(t): time horizontal, position vertical, potential maxima as thin black lines.
 
     The lines (x = 2 k pi/B, the maxima of U = (A/B) cos(Bx)) are drawn when A > 0 and at most
-    ``max_lines`` of them fall in the visible range (a long runaway walker crosses thousands).
+    ``max_lines`` of them fall in the visible range (default: about 18 per inch of axes height;
+    a long runaway walker crosses thousands, which would paint the axes grey).
     """
     fig, ax = _axes(ax, 6.0, 3.2)
     sel = window(ds, t_range)
@@ -198,9 +212,12 @@ def phase_space(ds: xr.Dataset, ax: Axes | None = None, t_range: TRange = None, 
         X, Y, Z = (sel[v].values for v in ("X", "Y", "Z"))
         idx = decimate(X, Y, Z)
         ax.plot(X[idx], Y[idx], Z[idx], color=color, lw=0.6)
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(MaxNLocator(5))
         ax.set_xlabel("$X$")
         ax.set_ylabel("$Y$")
         ax.set_zlabel("$Z$")
+        ax.set_box_aspect(None, zoom=0.85)   # room for the z label
         return fig
 
     # low-memory model (or any model without Y, Z): position in one period of the potential
@@ -252,8 +269,8 @@ def _emptiest_corner(ax: Axes, t: np.ndarray, x: np.ndarray,
     ft = (t - t0) / (t1 - t0)
     fy = (x - y0) / (y1 - y0)
     w, h = size
-    m = 0.03
-    candidates = [[1 - m - w, 1 - m - h], [m, 1 - m - h], [1 - m - w, m], [m, m]]
+    m, ml, mb = 0.03, 0.08, 0.09   # left/bottom margins leave room for the inset's tick labels
+    candidates = [[1 - m - w, 1 - m - h], [ml, 1 - m - h], [1 - m - w, mb], [ml, mb]]
     best, best_count = candidates[0], None
     for cx, cy in candidates:
         inside = (ft >= cx) & (ft <= cx + w) & (fy >= cy) & (fy <= cy + h)
@@ -271,8 +288,8 @@ def intricate_panel(ds: xr.Dataset, inset: TRange = None, t_range: TRange = None
     placed in the emptiest corner, with the zoomed region marked.
     """
     full = all(v in ds for v in ("X", "Y", "Z"))
-    fig = new_figure(9.0, 3.8)
-    gs = fig.add_gridspec(1, 2, width_ratios=[1.6, 1.0])
+    fig = new_figure(10.0, 4.0)
+    gs = fig.add_gridspec(1, 2, width_ratios=[1.5, 1.0])
     left = fig.add_subplot(gs[0, 0])
     right = fig.add_subplot(gs[0, 1], projection="3d" if full else None)
     space_time(ds, ax=left, t_range=t_range)
@@ -286,6 +303,8 @@ def intricate_panel(ds: xr.Dataset, inset: TRange = None, t_range: TRange = None
         iax.set_xlabel("")
         iax.set_ylabel("")
         iax.tick_params(labelsize=7, length=2, pad=1)
+        iax.xaxis.set_major_locator(MaxNLocator(3))
+        iax.yaxis.set_major_locator(MaxNLocator(3))
         iax.set_gid("inset")
         left.indicate_inset_zoom(iax, edgecolor="0.35", alpha=0.8)
     fig.suptitle(_title(ds))
