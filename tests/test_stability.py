@@ -368,3 +368,22 @@ def test_cli_bad_input_exits_2_with_one_line(capsys: pytest.CaptureFixture, bad:
     assert code == 2
     assert out == ""
     assert err.count("\n") == 1 and err.strip()
+
+
+def test_vectorised_maps_match_the_scalar_functions():
+    """stability_map / discriminant_map (used for Fig. 2) against analyze / discriminant."""
+    from pilotwave.stability import discriminant, discriminant_map, eigenvalues, stability_map
+
+    for sigma, r, A, B in [(5.0, 20.0, 1.0, 5.0), (10.0, 3.0, 0.5, 0.5), (0.5, 1.2, 2.0, 1.0)]:
+        p = Params(sigma, r, A, B)
+        for k in (1, 2):
+            assert np.isclose(float(discriminant_map(sigma, r, A, B, k)), discriminant(p, k),
+                              rtol=1e-12)
+            lam = eigenvalues(p, k)
+            cubic = lam[np.abs(lam + 1) > 1e-9]
+            assert np.isclose(float(stability_map(sigma, r, A, B, k)), max(cubic.real), atol=1e-9)
+    # the paper's alpha_1..alpha_3 for odd k
+    sigma, r, AB = 3.0, 7.0, 2.0
+    a1, a2, a3 = sigma + 1, sigma * (1 - r + AB), AB * sigma
+    paper = a1**2 * a2**2 - 4 * a2**3 - 4 * a1**3 * a3 - 27 * a3**2 + 18 * a1 * a2 * a3
+    assert np.isclose(float(discriminant_map(sigma, r, AB, 1.0, 1)), paper)

@@ -429,3 +429,11 @@ def stability_map(sigma: ArrayLike, r: ArrayLike, A: ArrayLike, B: ArrayLike, k:
     companion[..., 0, :] = np.stack([-a1, -a2, -a3], axis=-1)
     companion[..., 1, 0] = companion[..., 2, 1] = 1.0
     return np.linalg.eigvals(companion).real.max(axis=-1)[()]
+
+
+def discriminant_map(sigma: ArrayLike, r: ArrayLike, A: ArrayLike, B: ArrayLike, k: int = 1
+                     ) -> Any:
+    """The cubic's discriminant (``discriminant``, full model) over broadcast arrays (Fig. 2)."""
+    s = _parity(k)
+    sigma, r, A, B = _checked_arrays(sigma, r, A, B)
+    return np.asarray(_discriminant(_cubic(sigma, r, _stiffness(A * B, s))))[()]

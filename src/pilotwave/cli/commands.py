@@ -2,3 +2,5 @@
 
 from . import simulate_cmd  # noqa: F401
 from . import stability_cmd  # noqa: F401
+from . import plot_cmd  # noqa: F401
+from . import sweep_cmd  # noqa: F401

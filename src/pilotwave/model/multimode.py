@@ -147,7 +147,7 @@ def walker_speed(spec: Spectrum, r: float) -> float:
     i = int(idx[0])
     if vals[i + 1] == 0.0:
         return float(grid[i + 1])
-    return float(brentq(g, grid[i], grid[i + 1], xtol=1e-15, rtol=4e-16, maxiter=200))
+    return float(brentq(g, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15, maxiter=200))
 
 
 def walker_state(spec: Spectrum, r: float, u: float) -> np.ndarray:

@@ -49,7 +49,8 @@ def open_sweep(path: str | os.PathLike[str]) -> xr.Dataset:
     path = os.fspath(path)
     if path.endswith((".nc", ".nc4", ".netcdf")):
         return xr.open_dataset(path)
-    return xr.open_zarr(path)
+    # sweep stores are not consolidated (not part of Zarr v3); per-array metadata always works
+    return xr.open_dataset(path, engine="zarr", consolidated=False, chunks=None)
 
 
 def clean(ds: xr.Dataset) -> xr.Dataset:
@@ -132,14 +133,24 @@ def value(ds: xr.Dataset, name: str) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def edges(c: np.ndarray) -> np.ndarray:
-    """Cell edges around coordinate values (midpoints; the ends mirrored; any spacing)."""
+NONNEGATIVE = ("A", "B", "sigma", "r")
+
+
+def edges(c: np.ndarray, name: str | None = None) -> np.ndarray:
+    """Cell edges around coordinate values (midpoints; the ends mirrored; any spacing).
+
+    For a quantity that cannot be negative (A, B, sigma, r) the outer edges stop at 0.
+    """
     c = np.asarray(c, dtype=float)
     if c.size == 1:
         half = 0.5 if c[0] == 0 else 0.05 * abs(c[0])
-        return np.array([c[0] - half, c[0] + half])
-    mid = 0.5 * (c[:-1] + c[1:])
-    return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+        e = np.array([c[0] - half, c[0] + half])
+    else:
+        mid = 0.5 * (c[:-1] + c[1:])
+        e = np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+    if name in NONNEGATIVE and np.all(c >= 0):
+        e = np.maximum(e, 0.0)
+    return e
 
 
 def fixed_text(ds: xr.Dataset, axes: tuple[str, ...]) -> str:
@@ -344,7 +355,7 @@ def behavior_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
     fig, ax = _axes(ax, 6.4, 4.6)
     codes = behavior_codes(sub["behavior"].transpose(y, x))
     cmap, norm = behavior_cmap()
-    ex, ey = edges(sub[x].values), edges(sub[y].values)
+    ex, ey = edges(sub[x].values, x), edges(sub[y].values, y)
     mesh = ax.pcolormesh(ex, ey, codes, cmap=cmap, norm=norm, shading="flat",
                          rasterized=True)
     mesh.set_gid("behavior")
@@ -383,7 +394,7 @@ def velocity_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
         ax.set_xlim(xc.min(), xc.max())
         ax.set_ylim(yc.min(), yc.max())
     else:  # a single row or column: contouring is undefined, show the cells
-        ex, ey = edges(xc), edges(yc)
+        ex, ey = edges(xc, x), edges(yc, y)
         art = ax.pcolormesh(ex, ey, np.ma.masked_invalid(data), cmap=cmap, vmin=0.0, vmax=top)
         ax.set_xlim(ex.min(), ex.max())
         ax.set_ylim(ey.min(), ey.max())
@@ -451,7 +462,7 @@ def behavior_strip(ds: xr.Dataset, axes: tuple[Axes, Axes] | None = None, *,
         curve_ax, strip_ax = axes
         fig = root_figure(curve_ax)
     pc = sub[p].values.astype(float)
-    ep = edges(pc)
+    ep = edges(pc, p)
     order = np.argsort(pc)
     if variable in sub:
         sp = speed(sub, variable, normalise).values
@@ -494,7 +505,7 @@ def behavior_strip(ds: xr.Dataset, axes: tuple[Axes, Axes] | None = None, *,
 @styled
 def bifurcation(ds: xr.Dataset, ax: Axes | None = None, *, x: str | None = None,
                 select: Mapping[str, float] | None = None, variable: str = "maxima_X",
-                markersize: float = 1.5, title: bool = True) -> Figure:
+                markersize: float | None = None, title: bool = True) -> Figure:
     """Local maxima of X on the analysis window against the swept parameter (small dots)."""
     if variable not in ds:
         raise ValueError(f"the dataset has no {variable!r} (local maxima of X); "
@@ -506,9 +517,11 @@ def bifurcation(ds: xr.Dataset, ax: Axes | None = None, *, x: str | None = None,
     vals = da.transpose(p, *other).values.reshape(sub.sizes[p], -1)
     pc = np.repeat(sub[p].values.astype(float)[:, None], vals.shape[1], axis=1)
     ok = np.isfinite(vals)
+    if markersize is None:   # fine dots for dense sweeps, visible ones for coarse sweeps
+        markersize = 1.5 if sub.sizes[p] > 200 else 3.0
     ax.plot(pc[ok], vals[ok], ls="none", marker=".", ms=markersize, color="k", mew=0,
             gid="maxima", rasterized=True)
-    ep = edges(sub[p].values)
+    ep = edges(sub[p].values, p)
     ax.set_xlim(min(sub[p].values.min(), ep.min()), max(sub[p].values.max(), ep.max()))
     ax.set_xlabel(symbol(p))
     ax.set_ylabel(r"local maxima of $X$")
@@ -541,6 +554,9 @@ def map_figure(ds: xr.Dataset | str | os.PathLike[str], kind: str = "behavior",
     if n == 0:
         raise ValueError("the dataset has no swept dimension to plot")
     if kind == "bifurcation":
+        kwargs.pop("normalise", None)
+        if kwargs.get("variable") == VELOCITY_VARIABLE:
+            kwargs.pop("variable")
         return bifurcation(ds, **kwargs)
     if n == 1:
         allowed = {"normalise", "variable", "x", "select", "stability_curve", "title"}

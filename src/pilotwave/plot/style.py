@@ -108,7 +108,7 @@ def behavior_cmap() -> tuple[ListedColormap, BoundaryNorm]:
     """Colormap and norm mapping each class code to its paper colour."""
     codes = [b.value for b in Behavior]
     cmap = ListedColormap([COLORS[b] for b in Behavior], name="pilotwave_behavior")
-    cmap.set_bad((1.0, 1.0, 1.0, 0.0))
+    cmap = cmap.with_extremes(bad=(1.0, 1.0, 1.0, 0.0))   # uncomputed cells: transparent
     norm = BoundaryNorm(np.arange(min(codes) - 0.5, max(codes) + 1.0), cmap.N)
     return cmap, norm
 

@@ -9,8 +9,8 @@ whose discriminant (odd k: alpha_1 = sigma+1, alpha_2 = sigma (1-r+AB), alpha_3 
 
     Delta = a1^2 a2^2 - 4 a2^3 - 4 a1^3 a3 - 27 a3^2 + 18 a1 a2 a3
 
-is negative for one real root and a complex pair, positive for three real roots. The
-eigenvalues are computed here for whole grids at once (batched companion matrices).
+is negative for one real root and a complex pair, positive for three real roots. Both come
+from ``pilotwave.stability`` (``stability_map``, ``discriminant_map``), for whole grids at once.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from ..analysis.classify import COLORS, Behavior
+from ..stability import discriminant_map, stability_map
 from .style import fmt, new_figure, param_text, root_figure, styled
 
 # regions of the odd-k (trough) panel: (label, colour)
@@ -37,36 +38,11 @@ REGIONS = (
 CURVE_STYLES = ("-", "--", "-.", ":", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
 
 
-def cubic_coefficients(sigma: Any, r: Any, AB: Any, k: int = 1) -> tuple[np.ndarray, ...]:
-    """(a1, a2, a3) of lambda^3 + a1 lambda^2 + a2 lambda + a3 (broadcast arrays)."""
-    s = -1.0 if k % 2 else 1.0
-    sigma, r, AB = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (sigma, r, AB)))
-    return sigma + 1.0, sigma * (1.0 - r - s * AB), -s * AB * sigma
-
-
-def cubic_discriminant(sigma: Any, r: Any, AB: Any, k: int = 1) -> np.ndarray:
-    """The paper's Delta (Sec. III), for arrays; odd k gives its alpha_1, alpha_2, alpha_3."""
-    a1, a2, a3 = cubic_coefficients(sigma, r, AB, k)
-    return (a1**2 * a2**2 - 4.0 * a2**3 - 4.0 * a1**3 * a3 - 27.0 * a3**2
-            + 18.0 * a1 * a2 * a3)
-
-
-def max_real_part(sigma: Any, r: Any, AB: Any, k: int = 1) -> np.ndarray:
-    """Largest real part of the cubic's roots (the factor lambda + 1 only adds -1)."""
-    a1, a2, a3 = cubic_coefficients(sigma, r, AB, k)
-    shape = a1.shape
-    m = np.zeros(shape + (3, 3))
-    m[..., 0, 0], m[..., 0, 1], m[..., 0, 2] = -a1, -a2, -a3
-    m[..., 1, 0] = 1.0
-    m[..., 2, 1] = 1.0
-    return np.linalg.eigvals(m).real.max(axis=-1)
-
-
 def odd_k_regions(sigma: np.ndarray, r: np.ndarray, AB: float) -> np.ndarray:
     """Region codes 0..3 of ``REGIONS`` on the grid sigma x r (shape (len(r), len(sigma)))."""
     S, R = np.meshgrid(sigma, r)
-    delta = cubic_discriminant(S, R, AB, k=1)
-    unstable = max_real_part(S, R, AB, k=1) > 0.0
+    delta = discriminant_map(S, R, AB, 1.0, k=1)
+    unstable = stability_map(S, R, AB, 1.0, k=1) > 0.0
     real = delta > 0.0
     return np.where(unstable, np.where(real, 3, 2), np.where(real, 0, 1)).astype(float)
 
@@ -133,7 +109,7 @@ def stability_summary(ab_values: Sequence[float] = (0.5, 2.5, 5, 10), sigma_max:
 
     # (b) even k
     S, R = np.meshgrid(sigma, r)
-    growth = max_real_part(S, R, ab, k=0)
+    growth = stability_map(S, R, ab, 1.0, k=0)
     low = float(growth.min())
     im = ax_even.pcolormesh(es, er, growth, cmap="Reds", vmin=0.0, shading="flat",
                             rasterized=True)
@@ -187,7 +163,8 @@ def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
 
     ``state`` is a full-model state (x_d, X, Y, Z). The forces on the particle are the wave
     force -r dh/dx at x_d (= Y), the drag -X and the potential force A sin(B x_d); arrow
-    lengths are proportional to them (with a minimum so a zero force stays readable).
+    lengths are proportional to them (with a minimum length so a small force stays visible;
+    a force at round-off level, e.g. at rest, gets no arrow).
     The potential is drawn in its own band below the wave, scaled to a fixed height.
     """
     p = _params(params)
@@ -236,11 +213,15 @@ def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
         (r"drag $-\dot{x}_d$", -X, y_p + 0.72 * hmax),
         (r"$A\sin(Bx_d)$", A * math.sin(B * x_d), band - amp * 1.6),
     ]
-    biggest = max(abs(f) for _, f, _ in forces) or 1.0
+    # arrow lengths relative to the largest force, but never to a round-off-sized one
+    scale = max(max(abs(f) for _, f, _ in forces), A, 1.0)
     for label, f, y in forces:
-        length = 0.35 * half_width * abs(f) / biggest
-        length = max(length, 0.08 * half_width)
-        sign = 1.0 if f >= 0 else -1.0
+        if abs(f) <= 1e-9 * scale:   # no force (e.g. at rest): no arrow
+            ax.text(x_d + 0.03 * half_width, y, f"{label} $\\approx$ 0", ha="left",
+                    va="center", fontsize=8.5)
+            continue
+        length = max(0.35 * half_width * abs(f) / scale, 0.08 * half_width)
+        sign = 1.0 if f > 0 else -1.0
         ax.annotate("", xy=(x_d + sign * length, y), xytext=(x_d, y),
                     arrowprops=dict(arrowstyle="-|>", color="k", lw=1.2))
         ax.text(x_d + sign * (length + 0.03 * half_width), y, f"{label} = {f:.3g}",
@@ -252,5 +233,5 @@ def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
     for side in ("left", "right", "top"):
         ax.spines[side].set_visible(False)
     ax.set_xlabel("$x$")
-    ax.set_title(param_text(p) + rf"; $x_d = {x_d:.3g}$, $\dot x_d = {X:.3g}$")
+    ax.set_title(param_text(p) + rf"; $x_d = {x_d:.3g}$, $\dot x_d = {X + 0.0:.3g}$")
     return fig

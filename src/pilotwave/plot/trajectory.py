@@ -119,7 +119,8 @@ def draw_potential_maxima(ax: Axes, B: float, lo: float, hi: float,
     if not (math.isfinite(B) and B > 0.0 and math.isfinite(lo) and math.isfinite(hi)):
         return 0
     lam = 2.0 * math.pi / B
-    k = np.arange(math.ceil(lo / lam), math.floor(hi / lam) + 1)
+    edge = 0.005 * (hi - lo)          # a line on the frame would look like a doubled spine
+    k = np.arange(math.ceil((lo + edge) / lam), math.floor((hi - edge) / lam) + 1)
     if max_lines is None:
         max_lines = auto_max_lines(ax)
     if k.size == 0 or k.size > max_lines:

@@ -16,12 +16,32 @@ solver), implemented after Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4
   covers the physical state only, so the step sequence is the same with or without them.
 
 ``rhs(y, p, out)`` and ``jvp(y, p, v, out)`` are numba functions passed in, so every model uses
-this same code. Nothing here raises: failures are reported through the STATUS feature.
+this same code; ``rhs`` always sees an array of exactly the state's length (the tangent vector
+has arrays of its own). Nothing here raises: failures are reported through the STATUS feature
+(a non-finite state, or a step-size underflow, ends that trajectory only).
+
+Speed (benchmarks/RESULTS.md has the numbers and commands). The state dimension is a
+compile-time constant: ``integrate_kernel`` takes a tuple of ``n`` zeros (``dim_token``) whose
+length numba knows at compile time, so LLVM unrolls every loop over the state; the tangent
+vector has its own arrays, so no array views are made per stage; the step controller uses one
+log and one exp instead of two ``pow``; the search for interior extrema of X is skipped when a
+bound proves the slope polynomial has no root in the step. Arithmetic is IEEE (no fastmath).
+
+Caching. Numba's on-disk cache keys a compiled function by its argument types, and the type of
+a jitted function passed as an argument (``rhs``, ``jvp``) contains a per-process random
+identity, so without help every new process recompiles the kernel (~10-20 s) and the cache
+grows by one entry per process. ``integrate`` and ``solvers.batch.integrate_batch`` first give
+``rhs`` and ``jvp`` a deterministic identity (``stabilise_cache_identity``: module, name, the
+source file's mtime and size, a hash of the bytecode), after which the cache hits. Like numba's
+own cache, it does not notice edits to functions that ``rhs`` calls in other files.
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import math
+import os
 
 import numba as nb
 import numpy as np
@@ -52,6 +72,7 @@ FAC_MIN = 0.2     # largest step decrease per step
 FAC_MAX = 10.0    # largest step increase per step
 BETA = 0.04       # Lund stabilisation of the controller (Hairer's default)
 EXPO1 = 0.2 - BETA * 0.75
+LOG_FACOLD_MIN = math.log(1e-4)
 
 
 @nb.njit(cache=True, inline="always")
@@ -72,6 +93,25 @@ def dense_slope(r, th, i):
 def dense_curvature(r, th, i):
     return (-2.0 * r[2, i] + r[3, i] * (2.0 - 6.0 * th)
             + r[4, i] * (2.0 - 12.0 * th + 12.0 * th * th))
+
+
+@nb.njit(cache=True, inline="always")
+def slope_may_vanish(r, i):
+    """False when the slope of component ``i`` provably keeps one sign on theta in [0, 1].
+
+    The slope is c0 + c1 th + c2 th^2 + c3 th^3 with c0 = r1 + r2, c1 = 2 (r3 + r4 - r2),
+    c2 = -3 r3 - 6 r4, c3 = 4 r4, so |slope(th) - c0| <= |c1| + |c2| + |c3| on [0, 1]. The
+    margin 1e-12 (|r1| + ... + |r4|) covers the rounding of evaluating the slope (a few ulps of
+    those magnitudes), so when this returns False the sign test below cannot find a sign
+    change either: skipping it never changes the result.
+    """
+    r1 = r[1, i]
+    r2 = r[2, i]
+    r3 = r[3, i]
+    r4 = r[4, i]
+    bound = (abs(2.0 * (r3 + r4 - r2)) + abs(3.0 * r3 + 6.0 * r4) + abs(4.0 * r4)
+             + 1e-12 * (abs(r1) + abs(r2) + abs(r3) + abs(r4)))
+    return not abs(r1 + r2) > bound
 
 
 @nb.njit(cache=True)
@@ -129,36 +169,47 @@ def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
 
 
 @nb.njit(cache=True)
-def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
-              with_lyapunov, samples, feats, ring):
+def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
+                     with_lyapunov, samples, feats, ring, dim):
     """Integrate ``y`` (in place, the final state) from t = 0 to ``t_end``.
 
     samples : (n_out, n) array filled with the state at t_i = i * dt_out (n_out may be 0)
     feats   : (N_FEATURES,) feature vector, see ``layout``
     ring    : (K, n + 1) ring buffer of the last K local maxima of X on the window, rows
               (t, y...) with x unwrapped; feats[N_MAXIMA] counts all maxima found
+    dim     : ``dim_token(n)``: a tuple of n zeros, whose length is a compile-time constant so
+              that every loop over the state is unrolled, or the empty tuple, for a state
+              length known only at run time (one compiled kernel for all such lengths)
     """
-    n = y.shape[0]
-    nv = n if with_lyapunov else 0
-    m = n + nv  # the integrated vector: state, then the tangent vector
-    k1 = np.empty(m)
-    k2 = np.empty(m)
-    k3 = np.empty(m)
-    k4 = np.empty(m)
-    k5 = np.empty(m)
-    k6 = np.empty(m)
-    k7 = np.empty(m)
-    ys = np.empty(m)
-    ynew = np.empty(m)
+    n = len(dim) if len(dim) > 0 else y.shape[0]
+    # stage derivatives of the state (k) and of the tangent vector (v); the tangent arrays
+    # are only touched with the variational equations on
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    k5 = np.empty(n)
+    k6 = np.empty(n)
+    k7 = np.empty(n)
+    v1 = np.empty(n)
+    v2 = np.empty(n)
+    v3 = np.empty(n)
+    v4 = np.empty(n)
+    v5 = np.empty(n)
+    v6 = np.empty(n)
+    v7 = np.empty(n)
+    ys = np.empty(n)            # stage state
+    vs = np.empty(n)            # stage tangent
+    ynew = np.empty(n)
+    vnew = np.empty(n)
+    z = np.empty(n)             # current state
+    zv = np.empty(n)            # current tangent vector
     comp = np.zeros(n)          # Kahan compensation of the state
     dcomp = np.empty(n)         # compensated increment of the current step
-    z = np.empty(m)             # current integrated vector (state + tangent)
     rc = np.empty((5, n))       # continuous-extension coefficients of the state
     for i in range(n):
         z[i] = y[i]
-    if with_lyapunov:
-        for i in range(n):
-            z[n + i] = 1.0 / math.sqrt(n)
+        zv[i] = 1.0 / math.sqrt(n)
 
     for j in range(feats.shape[0]):
         feats[j] = 0.0
@@ -204,17 +255,19 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
         i_out = 1
 
     # FSAL derivative at the start
-    rhs(z[:n], p, k1[:n])
+    rhs(z, p, k1)
     if with_lyapunov:
-        jvp(z[:n], p, z[n:], k1[n:])
+        jvp(z, p, zv, v1)
 
-    h = initial_step(rhs, z[:n], p, k1[:n], rtol, atol, h_max, ys[:n], k2[:n])
+    h = initial_step(rhs, z, p, k1, rtol, atol, h_max, ys, k2)
     t = 0.0
     status = L.STATUS_OK
     accepted = 0
     rejected = 0
-    facold = 1e-4
+    lfacold = LOG_FACOLD_MIN  # log of Hairer's facold, max(err_previous, 1e-4)
     last_rejected = False
+    last_nonfinite = False
+    tangent_ok = True
     done = t_end <= 0.0
 
     while not done:
@@ -222,7 +275,7 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
             status = L.STATUS_MAX_STEPS
             break
         if h < 16.0 * 2.220446049250313e-16 * max(abs(t), 1.0):
-            status = L.STATUS_UNDERFLOW
+            status = L.STATUS_NONFINITE if last_nonfinite else L.STATUS_UNDERFLOW
             break
         last = False
         if t + h >= t_end:
@@ -230,43 +283,54 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
             last = True
 
         # ---- the seven stages (the 7th is the FSAL derivative at the new point)
-        for i in range(m):
+        for i in range(n):
             ys[i] = z[i] + h * A21 * k1[i]
-        rhs(ys[:n], p, k2[:n])
+        rhs(ys, p, k2)
         if with_lyapunov:
-            jvp(ys[:n], p, ys[n:], k2[n:])
-        for i in range(m):
+            for i in range(n):
+                vs[i] = zv[i] + h * A21 * v1[i]
+            jvp(ys, p, vs, v2)
+        for i in range(n):
             ys[i] = z[i] + h * (A31 * k1[i] + A32 * k2[i])
-        rhs(ys[:n], p, k3[:n])
+        rhs(ys, p, k3)
         if with_lyapunov:
-            jvp(ys[:n], p, ys[n:], k3[n:])
-        for i in range(m):
+            for i in range(n):
+                vs[i] = zv[i] + h * (A31 * v1[i] + A32 * v2[i])
+            jvp(ys, p, vs, v3)
+        for i in range(n):
             ys[i] = z[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        rhs(ys[:n], p, k4[:n])
+        rhs(ys, p, k4)
         if with_lyapunov:
-            jvp(ys[:n], p, ys[n:], k4[n:])
-        for i in range(m):
+            for i in range(n):
+                vs[i] = zv[i] + h * (A41 * v1[i] + A42 * v2[i] + A43 * v3[i])
+            jvp(ys, p, vs, v4)
+        for i in range(n):
             ys[i] = z[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        rhs(ys[:n], p, k5[:n])
+        rhs(ys, p, k5)
         if with_lyapunov:
-            jvp(ys[:n], p, ys[n:], k5[n:])
-        for i in range(m):
+            for i in range(n):
+                vs[i] = zv[i] + h * (A51 * v1[i] + A52 * v2[i] + A53 * v3[i] + A54 * v4[i])
+            jvp(ys, p, vs, v5)
+        for i in range(n):
             ys[i] = z[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
                                 + A65 * k5[i])
-        rhs(ys[:n], p, k6[:n])
+        rhs(ys, p, k6)
         if with_lyapunov:
-            jvp(ys[:n], p, ys[n:], k6[n:])
+            for i in range(n):
+                vs[i] = zv[i] + h * (A61 * v1[i] + A62 * v2[i] + A63 * v3[i] + A64 * v4[i]
+                                     + A65 * v5[i])
+            jvp(ys, p, vs, v6)
         # 5th-order solution; the state part with compensated summation
-        for i in range(m):
+        for i in range(n):
             inc = h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-            if i < n:
-                dcomp[i] = inc - comp[i]
-                ynew[i] = z[i] + dcomp[i]
-            else:
-                ynew[i] = z[i] + inc
-        rhs(ynew[:n], p, k7[:n])
+            dcomp[i] = inc - comp[i]
+            ynew[i] = z[i] + dcomp[i]
+        rhs(ynew, p, k7)
         if with_lyapunov:
-            jvp(ynew[:n], p, ynew[n:], k7[n:])
+            for i in range(n):
+                vnew[i] = zv[i] + h * (B1 * v1[i] + B3 * v3[i] + B4 * v4[i] + B5 * v5[i]
+                                       + B6 * v6[i])
+            jvp(ynew, p, vnew, v7)
 
         # ---- error estimate on the physical state
         err = 0.0
@@ -274,29 +338,35 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
             sk = atol + rtol * max(abs(z[i]), abs(ynew[i]))
             e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
                      + E7 * k7[i])
-            err += (e / sk) ** 2
+            # 0 * ynew is +-0 for a finite state and NaN otherwise: err stays bitwise the same
+            # unless the new state is not finite
+            err += (e / sk) ** 2 + 0.0 * ynew[i]
         err = math.sqrt(err / n)
 
         if not math.isfinite(err):
-            # non-finite state in a stage: shrink hard and retry
+            # non-finite state in a stage: shrink hard and retry; if that ends in a step-size
+            # underflow the trajectory is reported as non-finite
             rejected += 1
             last_rejected = True
+            last_nonfinite = True
             h *= FAC_MIN
             continue
+        last_nonfinite = False
 
-        fac11 = err ** EXPO1
-        fac = fac11 / facold ** BETA
-        fac = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, fac / SAFETY))
-        h_new = h / fac
-
+        # Hairer's controller, fac = err^EXPO1 / facold^BETA, as one exp of logarithms
+        # (one log and one exp per step instead of two pow: -25 ns, same value to round-off)
+        lerr = math.log(err)
         if err > 1.0:
             rejected += 1
             last_rejected = True
-            h = h / min(1.0 / FAC_MIN, fac11 / SAFETY)
+            h = h / min(1.0 / FAC_MIN, math.exp(EXPO1 * lerr) / SAFETY)
             continue
+        fac = math.exp(EXPO1 * lerr - BETA * lfacold)
+        fac = max(1.0 / FAC_MAX, min(1.0 / FAC_MIN, fac / SAFETY))
+        h_new = h / fac
 
         # ---- accepted: continuous extension of the state
-        facold = max(err, 1e-4)
+        lfacold = max(lerr, LOG_FACOLD_MIN)
         accepted += 1
         t_new = t_end if last else t + h
         for i in range(n):
@@ -355,10 +425,11 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
                 max_abs_early = max(max_abs_early, abs(ynew[1]))
             else:
                 max_abs_late = max(max_abs_late, abs(ynew[1]))
-            # interior extrema of X: sign changes of the slope on 3 sub-intervals
+            # interior extrema of X: sign changes of the slope on 3 sub-intervals, skipped
+            # when the slope cannot vanish on [0, 1] (see ``slope_has_no_root``)
             a = th0
             sa = dense_slope(rc, a, 1)
-            for q in range(1, 4):
+            for q in range(1, 4 if slope_may_vanish(rc, 1) else 1):
                 b = th0 + (1.0 - th0) * q / 3.0
                 sb = dense_slope(rc, b, 1)
                 if (sa > 0.0 and sb <= 0.0) or (sa < 0.0 and sb >= 0.0):
@@ -382,23 +453,27 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
                 sa = sb
 
         # ---- advance (FSAL) and renormalise the tangent vector
-        for i in range(m):
+        for i in range(n):
             z[i] = ynew[i]
             k1[i] = k7[i]
         if with_lyapunov:
             nrm = 0.0
-            for i in range(n, m):
-                nrm += z[i] * z[i]
+            for i in range(n):
+                zv[i] = vnew[i]
+                v1[i] = v7[i]
+                nrm += zv[i] * zv[i]
             nrm = math.sqrt(nrm)
-            if nrm > 0.0 and math.isfinite(nrm):
+            if not (nrm > 0.0 and math.isfinite(nrm)):
+                tangent_ok = False      # no exponent is reported (NaN)
+            elif tangent_ok:
                 if t_new > t_window:
                     span = t_new - max(t, t_window)
                     # log growth over the step, counted for the part inside the window
                     lyap_sum += math.log(nrm) * (span / h)
                     lyap_time += span
-                for i in range(n, m):
-                    z[i] /= nrm
-                    k1[i] /= nrm
+                for i in range(n):
+                    zv[i] /= nrm
+                    v1[i] /= nrm
         t = t_new
         if last:
             done = True
@@ -429,6 +504,58 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
     feats[L.MAX_ABS_X_EARLY] = max_abs_early
     feats[L.LYAP_TIME] = lyap_time
     feats[L.MAX_ABS_X_LATE] = max_abs_late
-    if with_lyapunov and lyap_time > 0.0:
+    if with_lyapunov and tangent_ok and lyap_time > 0.0:
         feats[L.LYAPUNOV] = lyap_sum / lyap_time
     return status
+
+
+# State lengths compiled with a constant dimension (the paper's two models). Every other length
+# (e.g. the multi-mode model's 2 + 2M) shares one kernel with a run-time length, ~25% slower.
+STATIC_DIMS = (2, 4)
+
+
+def dim_token(n):
+    """The dimension argument of ``integrate_kernel``: ``n`` zeros for a compile-time length
+    (n in ``STATIC_DIMS``), else the empty tuple (length read from the state at run time)."""
+    n = int(n)
+    return (0.0,) * n if n in STATIC_DIMS else ()
+
+
+def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
+              with_lyapunov, samples, feats, ring):
+    """Integrate one trajectory (Python entry point of ``integrate_kernel``, same arguments
+    less ``dim``); returns the status code."""
+    if y.ndim != 1 or y.shape[0] < 2:
+        raise ValueError("the state must be a vector (x, velocity, ...) of length >= 2")
+    stabilise_cache_identity(rhs)
+    stabilise_cache_identity(jvp)
+    return integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
+                            max_steps, with_lyapunov, samples, feats, ring,
+                            dim_token(y.shape[0]))
+
+
+def stabilise_cache_identity(fn):
+    """Give the jitted function ``fn`` a deterministic numba identity, so that kernels compiled
+    for it are found in numba's on-disk cache by later processes (see the module docstring).
+
+    Left alone (the kernel still works, it is only recompiled per process): functions that
+    already have an identity, closures and local functions (two of them can share a name),
+    functions without a source file, and any numba version without this internal hook.
+    """
+    try:
+        if getattr(fn, "_MemoMixin__uuid", "") is not None:
+            return
+        py = fn.py_func
+        if py.__closure__ is not None or "<locals>" in py.__qualname__:
+            return
+        path = inspect.getsourcefile(py)
+        if path is None:
+            return
+        st = os.stat(path)
+        code = py.__code__
+        digest = hashlib.sha256(code.co_code + repr(code.co_consts).encode()
+                                + repr(code.co_names).encode()).hexdigest()[:20]
+        fn._set_uuid(f"pilotwave-stable:{py.__module__}.{py.__qualname__}:"
+                     f"{st.st_mtime_ns}:{st.st_size}:{digest}")
+    except Exception:  # pragma: no cover - a numba without the hook: recompile per process
+        return

@@ -7,11 +7,24 @@
 ``reference`` rtol 1e-10, atol 1e-12 and the same cap: for tests and convergence checks.
 
 Why the cap: parked on an equilibrium the state deviation (~1e-16) sits far below atol, the
-error estimate is negligible and the controller lets h grow without bound. An explicit step
-with |h lambda| outside the stability region then multiplies the round-off by |R(h lambda)| > 1
-every step, and the particle leaves the trough at a numerical, not physical, rate. Capping
-h at ``CAP_FACTOR / rho`` (rho = the largest |eigenvalue| of the Jacobian at the troughs, the
-peaks and the initial state) keeps h lambda well inside the region where DP5 is accurate.
+error estimate is negligible and the controller lets h grow until round-off, not accuracy,
+limits it. An explicit step with |h lambda| near the edge of the stability region then
+multiplies the round-off of the fast modes every step, and the particle leaves the trough at a
+numerical, not physical, time. Capping h at ``CAP_FACTOR / rho`` (rho = the largest |eigenvalue|
+of the Jacobian at a trough, a peak and the initial state) keeps h lambda well inside the region
+where DP5 reproduces the linear dynamics.
+
+CAP_FACTOR = 1 was measured (tests/test_solvers.py, ``test_roundoff_departure*``): started on an
+unstable trough with round-off only, the effective growth rate from the round-off seed to a
+deviation of 1e-4, ln(q(t*)/q0)/t*, is within 7 % of max Re(lambda) at the `default` and
+`reference` presets for Re(lambda) from 0.09 to 0.93 (seven points; the residual few % is the
+ulp quantisation of the seed itself). The same rtol/atol as `paper` (1e-3, 1e-6) with the cap
+also give the physical departure (within 7 %), while the `paper` preset without it departs up to
+38 % early in rate (e.g. t = 127 instead of 175 at (sigma, r, A, B) = (10, 10, 1.05, 9)). At the
+tight tolerances of `default`/`reference` the uncapped controller happens to stay within ~9 %
+too; the cap makes that independent of the tolerance. Factors 2-5 gave similar rates at the
+tight tolerances, so 1 is a margin, not a sharp limit; it costs steps only where the trajectory
+rests (on a moving trajectory at rtol <= 1e-6 the accuracy-limited step is already below 1/rho).
 """
 
 from __future__ import annotations
@@ -29,8 +42,8 @@ PRESETS: dict[str, tuple[float, float, bool]] = {
     "default": (1e-6, 1e-9, True),
     "reference": (1e-10, 1e-12, True),
 }
-# h * rho <= 1: local error of the linear dynamics ~ (h rho)^6 / 720 per step, growth rate
-# reproduced to better than 1 % (tests/test_solvers.py checks the departure rate).
+# h * rho <= 1: the linear dynamics are integrated with a local error ~ (h rho)^6 / 720 per step;
+# the measured departure rates are in the module docstring (tests/test_solvers.py checks them).
 CAP_FACTOR = 1.0
 DEFAULT_MAX_STEPS = 50_000_000
 

@@ -1,0 +1,290 @@
+"""Executors: where chunks are computed. Both yield results; the caller (one writer) stores them.
+
+``local`` (default)
+    one chunk at a time in this process, through the batch kernel with all numba threads.
+``local:N``
+    a dask ``LocalCluster`` of N worker processes with one thread each (numba limited to one
+    thread per worker: ``NUMBA_NUM_THREADS=1``), started and stopped by the sweep.
+``tcp://HOST:PORT`` (any dask address)
+    a running dask.distributed cluster. Each chunk is a task; its result (the chunk's arrays) is
+    returned to this process, which writes it as the futures complete (``as_completed``). At
+    most ``2 x (total worker threads)`` chunks are in flight, so memory stays bounded by the chunk
+    size on both sides. A task that raises is retried (``retries``); a task whose worker dies is
+    rescheduled by the dask scheduler on another worker, so a lost worker costs only the chunks
+    it was computing. Inside a task numba uses ``PILOTWAVE_NUMBA_THREADS`` threads (environment
+    of the worker; default 1: dask's worker threads/processes are the parallelism).
+
+Running on a multi-machine cluster (SLURM or PBS through dask-jobqueue), from a login node or a
+small batch job that stays alive for the whole sweep::
+
+    from dask_jobqueue import SLURMCluster          # or PBSCluster
+    cluster = SLURMCluster(cores=32, processes=32, memory="64GB", walltime="04:00:00",
+                           job_script_prologue=["source /path/to/venv/bin/activate",
+                                                "export PILOTWAVE_NUMBA_THREADS=1"])
+    cluster.scale(jobs=8)                           # or cluster.adapt(maximum_jobs=8)
+    print(cluster.scheduler_address)                # tcp://10.0.0.5:8786
+
+then ``pilotwave sweep ... --store /shared/fig5b.zarr --scheduler tcp://10.0.0.5:8786`` (or
+``run_sweep(spec, store, scheduler=Client(cluster))``). Only the process that runs the sweep
+writes the store; workers need pilotwave (same version) but no access to the store. If the
+allocation ends or the sweep is stopped, the same command resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import re
+import socket
+import threading
+import time
+import uuid
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..analysis import RunConfig, evaluate_points
+from ..errors import ParameterError
+from . import hooks
+from .plan import Chunk
+from .spec import SweepSpec
+from .store import STORED, stored_dtype
+
+DEFAULT_RETRIES = 3
+WORKER_THREADS_ENV = "PILOTWAVE_NUMBA_THREADS"
+
+
+def compute_chunk(points: dict[str, np.ndarray], config: RunConfig) -> dict[str, np.ndarray]:
+    """The stored arrays of one chunk of points (``evaluate_points``, cast to the store's dtypes)."""
+    out = evaluate_points(points, config)
+    return {n: np.ascontiguousarray(out[n], dtype=stored_dtype(n)) for n in STORED}
+
+
+def warm_up(config: RunConfig, points: dict[str, np.ndarray]) -> None:
+    """Compile the kernels for ``config``'s model on one short trajectory (numba JIT)."""
+    one = {k: v[:1] for k, v in points.items()}
+    t_end = min(config.t_end, 1.0)
+    compute_chunk(one, replace(config, t_end=t_end, dt_out=min(config.dt_out, t_end)))
+
+
+def first_point(spec: SweepSpec) -> dict[str, np.ndarray]:
+    return spec.points(tuple(slice(0, 1) for _ in spec.dims))
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    chunk: Chunk
+    arrays: dict[str, np.ndarray]
+    compute_s: float     # time in the kernel + features for this chunk (no compilation)
+
+
+def parse_scheduler(scheduler: object) -> tuple[str, Any]:
+    """Validate ``--scheduler`` without connecting: ('local', None) | ('cluster', N) |
+    ('address', str) | ('client', Client)."""
+    if scheduler is None or scheduler == "":
+        return "local", None
+    if isinstance(scheduler, str):
+        m = re.fullmatch(r"local:(\d+)", scheduler.strip())
+        if m:
+            n = int(m.group(1))
+            if not 1 <= n <= 4096:
+                raise ParameterError("scheduler", scheduler, "local:N needs 1 <= N <= 4096 workers")
+            return "cluster", n
+        if re.fullmatch(r"[A-Za-z][A-Za-z0-9+.-]*://\S+", scheduler.strip()):
+            return "address", scheduler.strip()
+        raise ParameterError("scheduler", scheduler, "must be local:N (start a LocalCluster of N "
+                             "worker processes) or a dask scheduler address like tcp://HOST:PORT")
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover
+        Client = ()  # type: ignore[assignment]
+    if Client and isinstance(scheduler, Client):
+        return "client", scheduler
+    raise ParameterError("scheduler", scheduler, "must be None, 'local:N', an address or a "
+                         "distributed.Client")
+
+
+def make_executor(scheduler: object):
+    kind, arg = parse_scheduler(scheduler)
+    if kind == "local":
+        return LocalExecutor()
+    return DaskExecutor(kind, arg)
+
+
+class LocalExecutor:
+    """All cores of this machine through the batch kernel's numba threads, one chunk at a time."""
+
+    def __init__(self) -> None:
+        import numba
+
+        self.threads = numba.get_num_threads()
+        self.name = "local"
+
+    def describe(self) -> str:
+        return f"local ({self.threads} numba threads)"
+
+    def warm_up(self, spec: SweepSpec) -> None:
+        warm_up(spec.config, first_point(spec))
+
+    def map(self, chunks: Iterable[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
+        for chunk in chunks:
+            points = spec.points(chunk.region)
+            hooks.before_chunk(chunk.index, in_worker=False)
+            t0 = time.perf_counter()
+            arrays = compute_chunk(points, spec.config)
+            yield ChunkResult(chunk, arrays, time.perf_counter() - t0)
+
+    def close(self) -> None:
+        pass
+
+
+class DaskExecutor:
+    """Chunks as dask.distributed tasks; results come back to the single writer."""
+
+    def __init__(self, kind: str, arg: Any, retries: int = DEFAULT_RETRIES) -> None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ParameterError("scheduler", arg, "needs dask.distributed: "
+                                 "pip install 'pilotwave[distributed]'") from None
+        self.retries = retries
+        self.cluster = None
+        self._own_client = True
+        self.token = uuid.uuid4().hex[:8]
+        if kind == "cluster":
+            self.cluster = LocalCluster(
+                n_workers=arg, threads_per_worker=1, processes=True, dashboard_address=None,
+                silence_logs=logging.ERROR,
+                env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", WORKER_THREADS_ENV: "1"})
+            self.client = Client(self.cluster)
+            self.name = f"local:{arg}"
+        elif kind == "address":
+            try:
+                self.client = Client(arg, timeout="30s")
+            except (OSError, TimeoutError) as exc:
+                raise ParameterError("scheduler", arg, f"cannot connect to the dask scheduler "
+                                     f"({exc})") from None
+            self.name = arg
+        else:
+            self.client = arg
+            self._own_client = False
+            self.name = str(getattr(arg, "scheduler", None) and arg.scheduler.address)
+
+    def describe(self) -> str:
+        return f"dask {self.name} ({self.total_threads()} worker threads)"
+
+    def total_threads(self) -> int:
+        try:
+            return int(sum(self.client.nthreads().values()))
+        except Exception:  # noqa: BLE001 - scheduler briefly unreachable: keep going
+            return 1
+
+    def window(self) -> int:
+        return max(4, 2 * self.total_threads())
+
+    def warm_up(self, spec: SweepSpec) -> None:
+        """Compile on every current worker before timing (workers joining later compile in
+        their first task, outside its timed part)."""
+        from distributed import wait
+
+        pts = first_point(spec)
+        futures = [self.client.submit(_worker_warm_up, spec.config, pts, workers=[w],
+                                      allow_other_workers=False, pure=False,
+                                      key=f"pilotwave-warmup-{self.token}-{i}")
+                   for i, w in enumerate(self.client.scheduler_info()["workers"])]
+        wait(futures)
+        for f in futures:
+            f.result()
+
+    def map(self, chunks: Iterable[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
+        from distributed import as_completed
+
+        it = iter(chunks)
+        pending: dict[str, tuple[Chunk, Any]] = {}
+        # with_results: each result is fetched as soon as its task finishes, so a worker that dies
+        # afterwards does not take finished chunks with it
+        done_queue = as_completed(with_results=True)
+
+        def submit_one() -> bool:
+            chunk = next(it, None)
+            if chunk is None:
+                return False
+            points = spec.points(chunk.region)
+            fut = self.client.submit(_worker_task, points, spec.config, chunk.index,
+                                     key=f"pilotwave-chunk-{self.token}-{chunk.index}",
+                                     retries=self.retries, pure=False)
+            pending[fut.key] = (chunk, fut)
+            done_queue.add(fut)
+            return True
+
+        window = self.window()
+        while len(pending) < window and submit_one():
+            pass
+        try:
+            for fut, (arrays, compute_s) in done_queue:
+                chunk, _ = pending.pop(fut.key)
+                fut.release()
+                yield ChunkResult(chunk, arrays, compute_s)
+                window = self.window()
+                while len(pending) < window and submit_one():
+                    pass
+        finally:
+            for _, fut in pending.values():
+                fut.cancel()
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            if self._own_client:
+                self.client.close()
+        if self.cluster is not None:
+            with contextlib.suppress(Exception):
+                self.cluster.close()
+
+
+# -- worker side ---------------------------------------------------------------------------
+
+_WARM: set[str] = set()
+_KERNEL_LOCK = threading.Lock()
+
+
+def _configure_threads() -> None:
+    import numba
+
+    n = int(os.environ.get(WORKER_THREADS_ENV, "1"))
+    numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
+
+
+def _kernel_guard():
+    """numba's ``workqueue`` threading layer must not be entered by two threads at once (a
+    worker with several threads); ``omp`` and ``tbb`` may."""
+    import numba
+
+    try:
+        layer = numba.threading_layer()
+    except ValueError:  # not initialised yet
+        layer = None
+    return contextlib.nullcontext() if layer in ("omp", "tbb") else _KERNEL_LOCK
+
+
+def _worker_warm_up(config: RunConfig, points: dict[str, np.ndarray]) -> str:
+    _configure_threads()
+    with _kernel_guard():
+        warm_up(config, points)
+    _WARM.add(config.model)
+    return socket.gethostname()
+
+
+def _worker_task(points: dict[str, np.ndarray], config: RunConfig,
+                 index: int) -> tuple[dict[str, np.ndarray], float]:
+    _configure_threads()
+    hooks.before_chunk(index, in_worker=True)
+    with _kernel_guard():
+        if config.model not in _WARM:
+            warm_up(config, points)
+            _WARM.add(config.model)
+        t0 = time.perf_counter()
+        arrays = compute_chunk(points, config)
+        return arrays, time.perf_counter() - t0

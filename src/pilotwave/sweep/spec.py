@@ -1,0 +1,334 @@
+"""The sweep specification: swept axes, fixed values, the initial-condition rule and run settings.
+
+A specification is validated completely when it is built (``make_spec``), before any store is
+touched or any trajectory integrated: every problem is a ``ParameterError`` naming the bad part.
+
+Axes are given as ``NAME=START:STOP:N`` (``numpy.linspace(START, STOP, N)``; N = 1 means START)
+or ``NAME=v1,v2,...`` (explicit values, in the order given). ``canonical()`` is the JSON-able form
+stored in the ``spec`` attribute of a sweep store; two specifications are the same sweep exactly
+when their canonical forms are equal.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..analysis import SWEEPABLE, RunConfig, Thresholds
+from ..analysis.evaluate import prepare
+from ..errors import ParameterError, check_finite
+from ..simulation import DEFAULT_DT_OUT, DEFAULT_T_END, DEFAULT_WINDOW
+from ..solvers.presets import resolve_settings
+
+SPEC_FORMAT = "pilotwave.sweep/1"
+MAX_AXES = 3
+MAX_AXIS_LENGTH = 10_000_000
+REQUIRED = ("sigma", "r", "A", "B")
+VARY_SYNTAX = "expected NAME=START:STOP:N or NAME=v1,v2,... with NAME one of " + ", ".join(SWEEPABLE)
+
+LONG_NAMES = {
+    "A": "amplitude A of the sinusoidal force A sin(B x)",
+    "B": "wavelength ratio B (potential wavenumber)",
+    "sigma": "inverse dimensionless mass sigma",
+    "r": "wave-memory force coefficient r",
+    "x0": "initial particle position x0",
+    "X0": "initial particle velocity X0",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Axis:
+    """One swept quantity: its name and its float64 values (``linspace`` records START:STOP:N)."""
+
+    name: str
+    values: np.ndarray
+    linspace: tuple[float, float, int] | None = None
+
+    def __post_init__(self) -> None:
+        v = np.array(self.values, dtype=np.float64).reshape(-1)
+        v.setflags(write=False)
+        object.__setattr__(self, "values", v)
+
+    def __len__(self) -> int:
+        return int(self.values.size)
+
+    def to_json(self) -> dict[str, object]:
+        if self.linspace is not None:
+            start, stop, n = self.linspace
+            return {"name": self.name, "start": start, "stop": stop, "n": n}
+        return {"name": self.name, "values": [float(v) for v in self.values]}
+
+    def describe(self) -> str:
+        """The axis in ``--vary`` syntax."""
+        if self.linspace is not None:
+            start, stop, n = self.linspace
+            return f"{self.name}={start!r}:{stop!r}:{n}"
+        return f"{self.name}=" + ",".join(repr(float(v)) for v in self.values)
+
+
+def linspace_axis(name: str, start: float, stop: float, n: int, *, text: str | None = None) -> Axis:
+    """``numpy.linspace(start, stop, n)`` as an axis (n = 1 gives [start])."""
+    what = text if text is not None else f"{name}={start}:{stop}:{n}"
+    check_name(name, what)
+    start = _finite("START", start, what)
+    stop = _finite("STOP", stop, what)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise ParameterError("--vary", what, f"N = {n!r} must be an integer >= 1")
+    n = int(n)
+    if n < 1:
+        raise ParameterError("--vary", what, f"N = {n} must be >= 1")
+    if n > MAX_AXIS_LENGTH:
+        raise ParameterError("--vary", what, f"N = {n} must be <= {MAX_AXIS_LENGTH}")
+    return Axis(name, np.linspace(start, stop, n), linspace=(start, stop, n))
+
+
+def values_axis(name: str, values: Sequence[float] | np.ndarray, *, text: str | None = None) -> Axis:
+    """Explicit values, in the order given."""
+    what = text if text is not None else f"{name}={values!r}"
+    check_name(name, what)
+    arr = np.asarray(values, dtype=object).reshape(-1)
+    if arr.size == 0:
+        raise ParameterError("--vary", what, "no values given")
+    if arr.size > MAX_AXIS_LENGTH:
+        raise ParameterError("--vary", what, f"more than {MAX_AXIS_LENGTH} values")
+    out = np.array([_finite("value", v, what) for v in arr], dtype=np.float64)
+    return Axis(name, out)
+
+
+def parse_vary(text: str) -> Axis:
+    """Parse one ``--vary`` string: ``NAME=START:STOP:N`` or ``NAME=v1,v2,...``."""
+    if not isinstance(text, str):
+        raise ParameterError("--vary", text, VARY_SYNTAX)
+    if "=" not in text:
+        raise ParameterError("--vary", text, VARY_SYNTAX + " (no '=')")
+    name, _, rhs = text.partition("=")
+    name, rhs = name.strip(), rhs.strip()
+    if not name:
+        raise ParameterError("--vary", text, VARY_SYNTAX + " (no NAME before '=')")
+    check_name(name, text)
+    if not rhs:
+        raise ParameterError("--vary", text, f"no values after '{name}='")
+    if ":" in rhs:
+        parts = [p.strip() for p in rhs.split(":")]
+        if len(parts) != 3:
+            raise ParameterError("--vary", text, f"a range needs exactly START:STOP:N, got {len(parts)} "
+                                 "part(s) separated by ':'")
+        labels = ("START", "STOP", "N")
+        for label, p in zip(labels, parts):
+            if not p:
+                raise ParameterError("--vary", text, f"{label} is missing")
+        start = _number("START", parts[0], text)
+        stop = _number("STOP", parts[1], text)
+        if not re.fullmatch(r"[+]?\d+", parts[2]):
+            raise ParameterError("--vary", text, f"N = {parts[2]!r} must be an integer >= 1")
+        return linspace_axis(name, start, stop, int(parts[2]), text=text)
+    items = [p.strip() for p in rhs.split(",")]
+    for i, p in enumerate(items):
+        if not p:
+            raise ParameterError("--vary", text, f"value {i + 1} is empty")
+    return values_axis(name, [_number("value", p, text) for p in items], text=text)
+
+
+def as_axis(name_or_text: str | Axis, value: object = None) -> Axis:
+    """An ``Axis`` from an ``Axis``, a ``--vary`` string, or a name plus one of: a string
+    ``"START:STOP:N"`` / ``"v1,v2"``, a tuple ``(start, stop, n)``, a list/array of values."""
+    if isinstance(name_or_text, Axis):
+        return name_or_text
+    if value is None:
+        return parse_vary(name_or_text)
+    name = name_or_text
+    if isinstance(value, Axis):
+        if value.name != name:
+            raise ParameterError("vary", name, f"the axis given is named {value.name!r}")
+        return value
+    if isinstance(value, str):
+        return parse_vary(f"{name}={value}")
+    if isinstance(value, tuple):
+        if len(value) != 3:
+            raise ParameterError("vary", f"{name}={value!r}", "a tuple must be (start, stop, n); "
+                                 "give explicit values as a list or array")
+        return linspace_axis(name, value[0], value[1], value[2], text=f"{name}={value!r}")
+    return values_axis(name, np.atleast_1d(np.asarray(value, dtype=object)), text=f"{name}={value!r}")
+
+
+def check_name(name: str, text: str) -> str:
+    if name in SWEEPABLE:
+        return name
+    hint = [s for s in SWEEPABLE if s.lower() == str(name).lower()]
+    extra = f" (names are case-sensitive: did you mean {' or '.join(hint)}?)" if hint else ""
+    raise ParameterError("--vary", text, f"unknown quantity {name!r}: must be one of "
+                         f"{', '.join(SWEEPABLE)}{extra}")
+
+
+def _number(label: str, s: str, text: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise ParameterError("--vary", text, f"{label} = {s!r} is not a number") from None
+    return _finite(label, v, text)
+
+
+def _finite(label: str, v: object, text: str) -> float:
+    try:
+        f = float(v)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError("--vary", text, f"{label} = {v!r} is not a number") from None
+    if not math.isfinite(f):
+        raise ParameterError("--vary", text, f"{label} = {v!r} must be a finite number")
+    return f
+
+
+@dataclass(frozen=True, eq=False)
+class SweepSpec:
+    """A complete sweep: 1 to 3 axes (the dimensions, in this order), fixed values for every
+    other quantity the model needs, and the run configuration (model, IC rule, t_end, solver
+    settings, window, Lyapunov on/off, dt_out, thresholds). Build it with ``make_spec``."""
+
+    axes: tuple[Axis, ...]
+    fixed: Mapping[str, float]
+    config: RunConfig = field(default_factory=RunConfig)
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.axes)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(a) for a in self.axes)
+
+    @property
+    def size(self) -> int:
+        return int(math.prod(self.shape))
+
+    def coords(self) -> dict[str, np.ndarray]:
+        return {a.name: a.values for a in self.axes}
+
+    def points(self, region: Sequence[slice]) -> dict[str, np.ndarray]:
+        """The parameter points of a box of the grid, flattened in C order (``evaluate_points``
+        input: every quantity as a 1-D array of the box's size)."""
+        sub = [a.values[s] for a, s in zip(self.axes, region)]
+        mesh = np.meshgrid(*sub, indexing="ij")
+        n = mesh[0].size
+        pts = {a.name: np.ascontiguousarray(m.reshape(-1)) for a, m in zip(self.axes, mesh)}
+        for k, v in self.fixed.items():
+            pts[k] = np.full(n, v, dtype=np.float64)
+        return pts
+
+    def canonical(self) -> dict[str, object]:
+        """JSON-able description of everything that determines the results."""
+        cfg = asdict(self.config)
+        return {
+            "format": SPEC_FORMAT,
+            "axes": [a.to_json() for a in self.axes],
+            "fixed": {k: float(self.fixed[k]) for k in sorted(self.fixed)},
+            "x0_rule": x0_rule(self),
+            "config": cfg,
+        }
+
+    def to_json(self) -> str:
+        """The canonical JSON string (sorted keys, no spaces; floats round-trip exactly)."""
+        return canonical_json(self.canonical())
+
+    def describe(self) -> str:
+        grid = " x ".join(f"{a.name}: {len(a)}" for a in self.axes)
+        return f"{self.size} trajectories ({grid})"
+
+
+def canonical_json(obj: object) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def x0_rule(spec: SweepSpec) -> str:
+    if spec.config.ic != "custom":
+        return "pi/B"
+    if "x0" in spec.dims:
+        return "swept"
+    if "x0" in spec.fixed:
+        return "fixed"
+    return "pi/B"
+
+
+def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float | None = None,
+              r: float | None = None, A: float | None = None, B: float | None = None,
+              x0: float | None = None, X0: float | None = None, model: str = "full",
+              ic: str = "stationary", perturbation: float = 0.0, t_end: float = DEFAULT_T_END,
+              window: float = DEFAULT_WINDOW, dt_out: float = DEFAULT_DT_OUT,
+              preset: str = "default", rtol: float | None = None, atol: float | None = None,
+              lyapunov: bool = True, thresholds: Thresholds | None = None) -> SweepSpec:
+    """Build and fully validate a sweep specification.
+
+    ``vary``: a list of ``--vary`` strings (``"A=0:2:201"``, ``"B=1,2,3"``) or ``Axis`` objects,
+    or a mapping name -> ``"START:STOP:N"`` | ``"v1,v2"`` | ``(start, stop, n)`` | list/array of
+    values. The other keywords are the fixed values (sigma, r, A, B required unless swept; x0, X0
+    only with ``ic="custom"``, which needs X0 fixed or swept; x0 defaults to pi/B per point) and
+    the run settings (``preset``, overridden by ``rtol``/``atol``).
+    """
+    if isinstance(vary, (str, Axis)):
+        vary = [vary]
+    if isinstance(vary, Mapping):
+        axes = [as_axis(k, v) for k, v in vary.items()]
+    else:
+        axes = [as_axis(v) for v in vary]
+    if not axes:
+        raise ParameterError("--vary", None, "at least one swept quantity is required "
+                             "(--vary NAME=START:STOP:N)")
+    if len(axes) > MAX_AXES:
+        raise ParameterError("--vary", " ".join(a.describe() for a in axes),
+                             f"at most {MAX_AXES} swept quantities, got {len(axes)}")
+    seen: set[str] = set()
+    for a in axes:
+        if a.name in seen:
+            raise ParameterError("--vary", a.name, f"{a.name} is swept more than once")
+        seen.add(a.name)
+
+    given = {"sigma": sigma, "r": r, "A": A, "B": B, "x0": x0, "X0": X0}
+    fixed: dict[str, float] = {}
+    for name, value in given.items():
+        if value is None:
+            continue
+        if name in seen:
+            raise ParameterError(name, value, f"{name} is both swept (--vary {name}=...) and fixed "
+                                 f"(--{name}); give one of them")
+        fixed[name] = check_finite(name, value)
+    for name in REQUIRED:
+        if name not in seen and name not in fixed:
+            raise ParameterError(name, None, f"is required: give --{name} VALUE or --vary {name}=...")
+    uses_ic = [n for n in ("x0", "X0") if n in seen or n in fixed]
+    if ic != "custom" and uses_ic:
+        raise ParameterError("ic", ic, f"{uses_ic[0]} can only be set or swept with --ic custom")
+    if ic == "custom" and "X0" not in seen and "X0" not in fixed:
+        raise ParameterError("X0", None, "is required with --ic custom: give --X0 VALUE or --vary X0=...")
+
+    settings = resolve_settings(preset, rtol, atol)
+    if not isinstance(lyapunov, (bool, np.bool_)):
+        raise ParameterError("lyapunov", lyapunov, "must be True or False")
+    # floats throughout, so that the canonical JSON does not depend on 300 vs 300.0
+    config = RunConfig(model=model, ic=ic, perturbation=check_finite("perturbation", perturbation),
+                       t_end=check_finite("t_end", t_end), window=check_finite("window", window),
+                       dt_out=check_finite("dt_out", dt_out), settings=settings,
+                       lyapunov=bool(lyapunov), thresholds=thresholds or Thresholds())
+    spec = SweepSpec(axes=tuple(axes), fixed=dict(sorted(fixed.items())), config=config)
+    check_points(spec)
+    return spec
+
+
+def check_points(spec: SweepSpec) -> None:
+    """Validate every point of the grid up front, without building the grid.
+
+    Every constraint on a point (sigma > 0, r >= 0, A >= 0, B >= 0, B > 0 where pi/B is the
+    initial position, r > 1 (full) or r > e (low-memory) for the walker IC) is a bound on one
+    quantity, so it holds on the whole grid iff it holds at the corners of the box spanned by each
+    axis's minimum and maximum. The corners go through the same ``prepare`` as the integration.
+    """
+    extremes = [np.unique([a.values.min(), a.values.max()]) for a in spec.axes]
+    corners = list(itertools.product(*extremes))
+    pts = {a.name: np.array([c[i] for c in corners]) for i, a in enumerate(spec.axes)}
+    for k, v in spec.fixed.items():
+        pts[k] = np.full(len(corners), v)
+    prepare(pts, spec.config)

@@ -1,0 +1,468 @@
+"""The sweep store: a Zarr (v3) group written and read through xarray, and its in-memory twin.
+
+Layout (``zarr_format=3``, ``consolidated=False`` everywhere: consolidated metadata is not part
+of the Zarr v3 specification, and region writes never touch metadata):
+
+* one dimension per swept quantity, in the order given, with float64 coordinates;
+* one variable per ``pilotwave.analysis.OUTPUTS`` key over those dimensions (``behavior`` int8
+  with CF ``flag_values``/``flag_meanings``; ``flags`` int16; ``status`` int8; counts int64;
+  the rest float64) and ``maxima_X`` with an extra dimension ``maximum`` (16);
+* ``chunk_done`` (int8, dimension ``chunk``): 1 once chunk ``i`` of the plan is written;
+* attributes: the fixed parameters (``sigma``, ``r``, ``A``, ``B``, ``x0``/``X0`` when fixed),
+  ``swept``, ``spec`` (canonical JSON), ``RunConfig.as_attrs()``, ``pilotwave_version``,
+  ``created`` (UTC, ISO 8601) and the chunk layout.
+
+The Zarr chunks of every variable are the plan's chunks (``plan.py``), so a chunk's results are
+one object per variable. Points not yet computed read as NaN (floats) or -1 (integers).
+
+Writes: the store is created once from a lazy (dask) template with ``to_zarr(compute=False)``,
+which writes metadata and coordinates only; each chunk is then written with
+``to_zarr(region=...)`` and only afterwards its ``chunk_done`` flag. Zarr's local store writes
+every object atomically (temporary file + rename), so a killed writer leaves complete objects
+plus, at worst, stray ``*.partial`` files, which a resume deletes. Metadata, including
+``created``, is written once at creation and never again: a resumed store is byte-for-byte the
+store an uninterrupted run of the same command would have written at the same creation time.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+import shutil
+import uuid
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .. import __version__
+from ..analysis import OUTPUTS, cf_attrs
+from ..analysis.evaluate import N_MAXIMA_STORED
+from ..errors import ParameterError
+from ..model import get_model
+from .plan import Chunk, ChunkPlan
+from .spec import LONG_NAMES, SPEC_FORMAT, SweepSpec, canonical_json, x0_rule
+
+STORE_FORMAT = "pilotwave.sweep-store/1"
+MAXIMUM_DIM = "maximum"
+CHUNK_DIM = "chunk"
+DONE_VAR = "chunk_done"
+MAXIMA_VAR = "maxima_X"
+CREATED_ATTR = "created"   # the only attribute that differs between two runs of the same sweep
+
+_INT8 = ("behavior", "status")
+_INT16 = ("flags",)
+_INT64 = ("maxima_per_period", "n_maxima", "steps_accepted", "steps_rejected")
+STORED: tuple[str, ...] = tuple(OUTPUTS) + (MAXIMA_VAR,)
+
+
+def stored_dtype(name: str) -> np.dtype:
+    if name in _INT8:
+        return np.dtype(np.int8)
+    if name in _INT16:
+        return np.dtype(np.int16)
+    if name in _INT64:
+        return np.dtype(np.int64)
+    return np.dtype(np.float64)
+
+
+def fill_value(dtype: np.dtype) -> Any:
+    """What a point not computed yet reads as."""
+    return np.nan if np.dtype(dtype).kind == "f" else -1
+
+
+def variable_attrs(name: str) -> dict[str, Any]:
+    if name == MAXIMA_VAR:
+        return {"long_name": f"the last {N_MAXIMA_STORED} local maxima of X on the window, oldest "
+                             "first, NaN-padded at the start (bifurcation diagrams)"}
+    attrs: dict[str, Any] = {"long_name": OUTPUTS[name]}
+    if name == "behavior":
+        cf = cf_attrs()
+        cf["description"] = cf.pop("long_name")
+        attrs.update(cf)
+    if stored_dtype(name).kind == "i":
+        attrs["not_computed"] = -1
+    return attrs
+
+
+def ic_rule(spec: SweepSpec) -> str:
+    model = get_model(spec.config.model)
+    state = "(" + ", ".join(model.variables) + ")"
+    x0 = {"pi/B": "pi/B per point", "swept": "swept", "fixed": "fixed"}[x0_rule(spec)]
+    if spec.config.ic == "stationary":
+        rule = "(pi/B, 0, 0, 0)" if model.dim == 4 else "(pi/B, 0)"
+    elif spec.config.ic == "walker":
+        rule = ("(pi/B, sqrt(r-1), sqrt(r-1), r-1)" if model.dim == 4
+                else "(pi/B, v*) with v* = (r/e) sin v*")
+        x0 = "pi/B per point"
+    else:
+        rule = "(x0, X0, X0, X0**2)" if model.dim == 4 else "(x0, X0)"
+    return f"{spec.config.ic}: {state} = {rule}, x0 {x0}"
+
+
+def root_attrs(spec: SweepSpec, plan: ChunkPlan, chunk_size: int, created: str) -> dict[str, Any]:
+    attrs: dict[str, Any] = {
+        "title": "pilotwave parameter sweep",
+        "pilotwave_format": STORE_FORMAT,
+        "pilotwave_version": __version__,
+        CREATED_ATTR: created,
+        "swept": " ".join(spec.dims),
+    }
+    attrs.update({k: float(v) for k, v in spec.fixed.items()})
+    attrs.update(spec.config.as_attrs())
+    attrs["model_description"] = get_model(spec.config.model).description
+    attrs["initial_condition_rule"] = ic_rule(spec)
+    attrs["chunk_size"] = int(chunk_size)
+    attrs["chunk_shape"] = [int(c) for c in plan.chunk_shape]
+    attrs["n_chunks"] = plan.n_chunks
+    attrs["spec"] = spec.to_json()
+    return attrs
+
+
+def utc_now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+class StoreError(ParameterError):
+    """A store that cannot be used for this sweep (the CLI exits with code 2)."""
+
+    def __init__(self, store: object, message: str) -> None:
+        ValueError.__init__(self, message)
+        self.name, self.value, self.allowed = "store", store, message
+
+
+class SpecMismatchError(StoreError):
+    """The store holds another sweep; ``field`` names the first difference."""
+
+    def __init__(self, store: object, field: str, in_store: object, here: object) -> None:
+        self.field, self.in_store, self.here = field, in_store, here
+        super().__init__(store, f"store {store} holds a different sweep: {field} is {in_store} in "
+                                f"the store but {here} in this command; use --overwrite to replace "
+                                "it (or choose another --store)")
+
+
+def dims_of(spec: SweepSpec, name: str) -> tuple[str, ...]:
+    return spec.dims + ((MAXIMUM_DIM,) if name == MAXIMA_VAR else ())
+
+
+def shape_of(spec: SweepSpec, name: str) -> tuple[int, ...]:
+    return spec.shape + ((N_MAXIMA_STORED,) if name == MAXIMA_VAR else ())
+
+
+def chunks_of(plan: ChunkPlan, name: str) -> tuple[int, ...]:
+    return plan.chunk_shape + ((N_MAXIMA_STORED,) if name == MAXIMA_VAR else ())
+
+
+def coordinate(spec: SweepSpec, name: str) -> xr.Variable:
+    values = np.asarray(spec.coords()[name], dtype=np.float64)
+    return xr.Variable((name,), values, {"long_name": LONG_NAMES[name]})
+
+
+class MemoryStore:
+    """The store without a file: numpy arrays of the full grid (``run_sweep(store=None)``)."""
+
+    path = None
+
+    def __init__(self, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> None:
+        self.spec, self.plan = spec, plan
+        self.attrs = root_attrs(spec, plan, chunk_size, utc_now())
+        self.arrays = {n: np.full(shape_of(spec, n), fill_value(stored_dtype(n)), stored_dtype(n))
+                       for n in STORED}
+        self.flags = np.zeros(plan.n_chunks, dtype=np.int8)
+        self.resumed = False
+
+    def done(self) -> np.ndarray:
+        return self.flags.astype(bool)
+
+    def write(self, chunk: Chunk, arrays: dict[str, np.ndarray]) -> None:
+        for n in STORED:
+            a = self.arrays[n]
+            a[chunk.region] = arrays[n].reshape(chunk.shape + a.shape[len(chunk.shape):])
+        self.flags[chunk.index] = 1
+
+    def dataset(self) -> xr.Dataset:
+        data = {n: xr.Variable(dims_of(self.spec, n), self.arrays[n], variable_attrs(n))
+                for n in STORED}
+        data[DONE_VAR] = xr.Variable((CHUNK_DIM,), self.flags, done_attrs())
+        coords = {d: coordinate(self.spec, d) for d in self.spec.dims}
+        return xr.Dataset(data, coords=coords, attrs=dict(self.attrs))
+
+    def counts(self) -> np.ndarray:
+        return bincount(self.arrays["behavior"])
+
+
+def done_attrs() -> dict[str, Any]:
+    return {"long_name": "1 once the chunk's results are written (chunk i: the i-th block of "
+                         "chunk_shape in C order over the grid), else 0",
+            "flag_values": np.array([0, 1], dtype=np.int8), "flag_meanings": "missing done"}
+
+
+def bincount(behavior: np.ndarray) -> np.ndarray:
+    b = np.asarray(behavior).reshape(-1).astype(np.int64)
+    return np.bincount(b[b >= 0], minlength=8)
+
+
+class ZarrStore:
+    """A sweep store on the local file system (a directory holding a Zarr v3 group)."""
+
+    def __init__(self, path: str | os.PathLike, spec: SweepSpec, plan: ChunkPlan,
+                 attrs: dict[str, Any], resumed: bool) -> None:
+        import zarr
+
+        self.path = Path(path)
+        self.spec, self.plan, self.attrs, self.resumed = spec, plan, attrs, resumed
+        self._group = zarr.open_group(str(self.path), mode="r+", zarr_format=3)
+        self._done = self._group[DONE_VAR]
+        self._dims = {n: dims_of(spec, n) for n in STORED}
+
+    # -- opening -------------------------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | os.PathLike, spec: SweepSpec, chunk_size: int | None,
+             default_chunk_size: int, overwrite: bool = False) -> "ZarrStore":
+        """Create the store, or reopen it for resuming after checking that it holds ``spec``."""
+        path = Path(os.fspath(path))
+        state = inspect_path(path)
+        if state == "other":
+            raise StoreError(path, f"store {path} exists and is not a Zarr store; refusing to "
+                                   "touch it (choose another --store)")
+        if state == "zarr" and overwrite:
+            shutil.rmtree(path)
+            state = "absent"
+        if state == "zarr":
+            attrs = read_attrs(path)
+            size = check_same_sweep(path, attrs, spec, chunk_size)
+            plan = ChunkPlan.for_grid(spec.shape, size)
+            if not template_complete(path, spec, plan):
+                raise StoreError(path, f"store {path} is damaged (variables missing or unreadable); "
+                                       "use --overwrite to replace it")
+            remove_partials(path)
+            return cls(path, spec, plan, attrs, resumed=True)
+        size = default_chunk_size if chunk_size is None else chunk_size
+        plan = ChunkPlan.for_grid(spec.shape, size)
+        attrs = create(path, spec, plan, size)
+        return cls(path, spec, plan, attrs, resumed=False)
+
+    # -- the store protocol ----------------------------------------------------------------
+    def done(self) -> np.ndarray:
+        return np.asarray(self._done[:]) == 1
+
+    def write(self, chunk: Chunk, arrays: dict[str, np.ndarray]) -> None:
+        """Write one chunk's results (a region write through xarray), then its done flag."""
+        data = {}
+        for n in STORED:
+            a = arrays[n]
+            data[n] = (self._dims[n], a.reshape(chunk.shape + a.shape[1:]))
+        region = dict(zip(self.spec.dims, chunk.region))
+        xr.Dataset(data).to_zarr(str(self.path), region=region, mode="r+", zarr_format=3,
+                                 consolidated=False)
+        self._done[chunk.index] = 1
+
+    def dataset(self) -> xr.Dataset:
+        return open_store(self.path)
+
+    def counts(self) -> np.ndarray:
+        """Behaviour counts over the whole store, read in slabs (memory bounded)."""
+        beh = self._group["behavior"]
+        total = np.zeros(8, dtype=np.int64)
+        rows = max(1, (1 << 22) // max(1, math.prod(beh.shape[1:])))
+        for i in range(0, beh.shape[0], rows):
+            total += bincount(beh[i:i + rows])
+        return total
+
+
+def open_store(path: str | os.PathLike) -> xr.Dataset:
+    """Open a sweep store lazily (nothing is read until a variable's values are used)."""
+    ds = xr.open_dataset(os.fspath(path), engine="zarr", consolidated=False, chunks=None,
+                         zarr_format=3)
+    order = [n for n in STORED + (DONE_VAR,) if n in ds.data_vars]
+    ds = ds[order + [n for n in ds.data_vars if n not in order]]
+    for n in ("behavior", DONE_VAR):  # JSON attributes come back as lists; CF wants the dtype
+        if n in ds and "flag_values" in ds[n].attrs:
+            ds[n].attrs["flag_values"] = np.asarray(ds[n].attrs["flag_values"], dtype=ds[n].dtype)
+    return ds
+
+
+def inspect_path(path: Path) -> str:
+    if not path.exists():
+        return "absent"
+    if path.is_dir():
+        if (path / "zarr.json").is_file():
+            return "zarr"
+        if not any(path.iterdir()):
+            return "absent"
+    return "other"
+
+
+def read_attrs(path: Path) -> dict[str, Any]:
+    try:
+        meta = json.loads((path / "zarr.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise StoreError(path, f"store {path} is unreadable ({exc}); use --overwrite to replace it"
+                         ) from None
+    attrs = meta.get("attributes", {}) if meta.get("node_type") == "group" else {}
+    if attrs.get("pilotwave_format") != STORE_FORMAT or "spec" not in attrs:
+        raise StoreError(path, f"store {path} is a Zarr store but not a pilotwave sweep store; "
+                               "use --overwrite to replace it")
+    return attrs
+
+
+def check_same_sweep(path: Path, attrs: dict[str, Any], spec: SweepSpec,
+                     chunk_size: int | None) -> int:
+    """Raise ``SpecMismatchError`` unless the store holds ``spec``; returns its chunk size."""
+    if attrs.get("pilotwave_version") != __version__:
+        raise SpecMismatchError(path, "pilotwave_version", attrs.get("pilotwave_version"), __version__)
+    try:
+        stored = json.loads(attrs["spec"])
+    except ValueError:
+        raise StoreError(path, f"store {path} has an unreadable 'spec' attribute; use --overwrite "
+                               "to replace it") from None
+    here = json.loads(spec.to_json())
+    diff = spec_difference(stored, here)
+    if diff is not None:
+        raise SpecMismatchError(path, *diff)
+    size = int(attrs.get("chunk_size", -1))
+    if chunk_size is not None and chunk_size != size:
+        raise SpecMismatchError(path, "chunk_size (--chunk-size)", size, chunk_size)
+    return size
+
+
+def spec_difference(stored: dict[str, Any], here: dict[str, Any]) -> tuple[str, str, str] | None:
+    """The first difference between two canonical specifications, as (field, in store, here)."""
+    if stored == here:
+        return None
+    s_axes, h_axes = stored.get("axes", []), here.get("axes", [])
+    s_dims = [a.get("name") for a in s_axes]
+    h_dims = [a.get("name") for a in h_axes]
+    if s_dims != h_dims:
+        return "the swept quantities", "(" + ", ".join(map(str, s_dims)) + ")", \
+            "(" + ", ".join(map(str, h_dims)) + ")"
+    for a, b in zip(s_axes, h_axes):
+        if a != b:
+            return f"--vary {a['name']}", _describe_axis(a), _describe_axis(b)
+    sf, hf = stored.get("fixed", {}), here.get("fixed", {})
+    for k in sorted(set(sf) | set(hf)):
+        if sf.get(k) != hf.get(k):
+            return f"--{k}", _show(sf.get(k, "not given")), _show(hf.get(k, "not given"))
+    for path, a, b in _walk(stored, here, ()):
+        if path and path[0] in ("axes", "fixed"):
+            continue
+        name = path[-1] if path else "format"
+        if len(path) >= 2 and path[-2] == "thresholds":
+            name = f"threshold {name}"
+        elif name in ("t_end", "dt_out"):
+            name = f"{name} (--{name.replace('_', '-')})"
+        return name, _show(a), _show(b)
+    return "the specification", "different", "different"
+
+
+def _walk(a: Any, b: Any, path: tuple[str, ...]):
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            yield from _walk(a.get(k, "absent"), b.get(k, "absent"), path + (k,))
+    elif a != b:
+        yield path, a, b
+
+
+def _show(v: Any) -> str:
+    return repr(v) if isinstance(v, str) else json.dumps(v)
+
+
+def _describe_axis(a: dict[str, Any]) -> str:
+    if "n" in a:
+        return f"{a['name']}={a['start']!r}:{a['stop']!r}:{a['n']}"
+    vals = a.get("values", [])
+    shown = ",".join(repr(v) for v in vals[:6])
+    return f"{a['name']}={shown}" + (f",... ({len(vals)} values)" if len(vals) > 6 else "")
+
+
+def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dict[str, Any]:
+    """Write the store's metadata and coordinates (no data) from a lazy dask template."""
+    try:
+        import dask.array as da
+    except ImportError:  # pragma: no cover - dask is installed with pilotwave[distributed]
+        raise StoreError(path, "writing a sweep store needs dask: pip install 'dask[array]'") from None
+    attrs = root_attrs(spec, plan, chunk_size, utc_now())
+    data: dict[str, xr.Variable] = {}
+    encoding: dict[str, dict[str, Any]] = {}
+    for n in STORED:
+        dtype = stored_dtype(n)
+        shape = shape_of(spec, n)
+        # one dask chunk per variable: the template is never computed, only its metadata written
+        lazy = da.full(shape, fill_value(dtype), dtype=dtype, chunks=shape)
+        data[n] = xr.Variable(dims_of(spec, n), lazy, variable_attrs(n))
+        encoding[n] = {"chunks": chunks_of(plan, n), "fill_value": fill_value(dtype)}
+    data[DONE_VAR] = xr.Variable((CHUNK_DIM,), da.zeros(plan.n_chunks, dtype=np.int8,
+                                                        chunks=plan.n_chunks), done_attrs())
+    encoding[DONE_VAR] = {"chunks": (1,), "fill_value": 0}
+    coords = {d: coordinate(spec, d) for d in spec.dims}
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    # Written beside the target and renamed into place, so that ``path`` is either absent or a
+    # complete template, whenever the process is killed.
+    parent = path.absolute().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    for stale in parent.glob(f".{path.name}.creating-*"):
+        shutil.rmtree(stale, ignore_errors=True)
+    tmp = parent / f".{path.name}.creating-{uuid.uuid4().hex[:12]}"
+    try:
+        ds.to_zarr(str(tmp), mode="w-", compute=False, zarr_format=3, consolidated=False,
+                   encoding=encoding)
+        if path.is_dir():
+            path.rmdir()  # an empty directory (inspect_path checked)
+        os.rename(tmp, path)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return attrs
+
+
+def template_complete(path: Path, spec: SweepSpec, plan: ChunkPlan) -> bool:
+    """True when every variable of the sweep exists with its shape, dtype and chunks."""
+    import zarr
+
+    try:
+        group = zarr.open_group(str(path), mode="r", zarr_format=3)
+        names = set(group.array_keys())
+        for n in STORED + tuple(spec.dims) + (DONE_VAR,):
+            if n not in names:
+                return False
+        for n in STORED:
+            arr = group[n]
+            if (tuple(arr.shape) != shape_of(spec, n) or arr.dtype != stored_dtype(n)
+                    or tuple(arr.chunks) != chunks_of(plan, n)):
+                raise StoreError(path, f"store {path}: variable {n} has shape {arr.shape}, "
+                                       f"expected {shape_of(spec, n)}; use --overwrite")
+        if group[DONE_VAR].shape != (plan.n_chunks,):
+            raise StoreError(path, f"store {path}: {DONE_VAR} does not match the chunk plan; "
+                                   "use --overwrite")
+        for d in spec.dims:
+            if not np.array_equal(np.asarray(group[d][:]), spec.coords()[d]):
+                raise StoreError(path, f"store {path}: the coordinates of {d} differ from this "
+                                       "command's (another numpy?); use --overwrite")
+    except StoreError:
+        raise
+    except Exception:  # noqa: BLE001 - unreadable metadata: treat as an unfinished template
+        return False
+    return True
+
+
+def remove_partials(path: Path) -> int:
+    """Delete temporary files that a killed writer can leave (``*.partial``)."""
+    n = 0
+    for root, _dirs, files in os.walk(path):
+        for f in files:
+            if f.endswith(".partial"):
+                os.unlink(os.path.join(root, f))
+                n += 1
+    return n
+
+
+def canonical_of(attrs: dict[str, Any]) -> str:
+    """The canonical spec JSON held by a store's attributes."""
+    return canonical_json(json.loads(attrs["spec"]))
+
+
+__all__ = ["CREATED_ATTR", "DONE_VAR", "MAXIMA_VAR", "MemoryStore", "STORED", "SPEC_FORMAT",
+           "SpecMismatchError", "StoreError", "ZarrStore", "open_store", "stored_dtype"]
