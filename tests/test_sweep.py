@@ -172,10 +172,12 @@ def test_bad_vary_in_a_real_process(tmp_path):
     (dict(vary=["A=0:1:2"], ic="resting"), "ic"),
 ])
 def test_spec_validation(kwargs, fragment):
-    args = dict(sigma=10.0, r=10.0, B=1.0) | {k: v for k, v in kwargs.items() if k != "vary"}
+    swept = {v.partition("=")[0] for v in kwargs["vary"]}
+    args = {k: v for k, v in dict(sigma=10.0, r=10.0, A=1.0, B=1.0).items() if k not in swept}
+    args |= {k: v for k, v in kwargs.items() if k != "vary"}
     for k in [k for k, v in args.items() if v is None]:
         del args[k]
-    with pytest.raises(ParameterError, match=None) as exc:
+    with pytest.raises(ParameterError) as exc:
         make_spec(kwargs["vary"], **args)
     assert fragment in str(exc.value), str(exc.value)
 

@@ -4,3 +4,4 @@ from . import simulate_cmd  # noqa: F401
 from . import stability_cmd  # noqa: F401
 from . import plot_cmd  # noqa: F401
 from . import sweep_cmd  # noqa: F401
+from . import reproduce_cmd  # noqa: F401

@@ -8,7 +8,7 @@ import numpy as np
 from .dopri5 import dim_token, integrate_kernel, stabilise_cache_identity
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, error_model="numpy")
 def integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
                            max_steps, with_lyapunov, FEATS, RINGS, dim):
     """``integrate_batch`` with the compile-time dimension token ``dim`` (see dopri5)."""

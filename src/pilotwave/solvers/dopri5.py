@@ -17,7 +17,8 @@ solver), implemented after Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4
 
 ``rhs(y, p, out)`` and ``jvp(y, p, v, out)`` are numba functions passed in, so every model uses
 this same code; ``rhs`` always sees an array of exactly the state's length (the tangent vector
-has arrays of its own). Nothing here raises: failures are reported through the STATUS feature
+has arrays of its own). Nothing here raises (numba's ``error_model="numpy"``: a division by zero gives inf/NaN, as in
+IEEE arithmetic, instead of an exception): failures are reported through the STATUS feature
 (a non-finite state, or a step-size underflow, ends that trajectory only).
 
 Speed (benchmarks/RESULTS.md has the numbers and commands). The state dimension is a
@@ -75,27 +76,27 @@ EXPO1 = 0.2 - BETA * 0.75
 LOG_FACOLD_MIN = math.log(1e-4)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def dense_value(r, th, i):
     """Component ``i`` of the continuous extension at theta in [0, 1]."""
     th1 = 1.0 - th
     return r[0, i] + th * (r[1, i] + th1 * (r[2, i] + th * (r[3, i] + th1 * r[4, i])))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def dense_slope(r, th, i):
     """d/dtheta of component ``i`` of the continuous extension (times h: h * dy/dt)."""
     return (r[1, i] + r[2, i] * (1.0 - 2.0 * th) + r[3, i] * th * (2.0 - 3.0 * th)
             + r[4, i] * th * (2.0 - 6.0 * th + 4.0 * th * th))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def dense_curvature(r, th, i):
     return (-2.0 * r[2, i] + r[3, i] * (2.0 - 6.0 * th)
             + r[4, i] * (2.0 - 12.0 * th + 12.0 * th * th))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def slope_may_vanish(r, i):
     """False when the slope of component ``i`` provably keeps one sign on theta in [0, 1].
 
@@ -114,7 +115,7 @@ def slope_may_vanish(r, i):
     return not abs(r1 + r2) > bound
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def slope_root(r, lo, hi, i):
     """Root of the slope of component ``i`` in [lo, hi] (a sign change is given): safeguarded Newton."""
     flo = dense_slope(r, lo, i)
@@ -137,7 +138,7 @@ def slope_root(r, lo, hi, i):
     return th
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
     """Hairer's starting step size (``hinit`` of dopri5.f)."""
     n = y0.shape[0]
@@ -168,7 +169,7 @@ def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
     return min(100.0 * h, h1, h_max)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
                      with_lyapunov, samples, feats, ring, dim):
     """Integrate ``y`` (in place, the final state) from t = 0 to ``t_end``.
@@ -274,7 +275,8 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
         if accepted + rejected >= max_steps:
             status = L.STATUS_MAX_STEPS
             break
-        if h < 16.0 * 2.220446049250313e-16 * max(abs(t), 1.0):
+        # step-size underflow: h below 16 ulp of t (of min(1, t_end) at the start), or h = 0/NaN
+        if not h > 16.0 * 2.220446049250313e-16 * max(abs(t), min(1.0, t_end)):
             status = L.STATUS_NONFINITE if last_nonfinite else L.STATUS_UNDERFLOW
             break
         last = False

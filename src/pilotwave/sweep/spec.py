@@ -21,8 +21,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..analysis import SWEEPABLE, RunConfig, Thresholds
-from ..analysis.evaluate import prepare
+from ..analysis.evaluate import point_ic, prepare
 from ..errors import ParameterError, check_finite
+from ..model import Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_T_END, DEFAULT_WINDOW
 from ..solvers.presets import resolve_settings
 
@@ -326,8 +327,13 @@ def check_points(spec: SweepSpec) -> None:
     quantity, so it holds on the whole grid iff it holds at the corners of the box spanned by each
     axis's minimum and maximum. The corners go through the same ``prepare`` as the integration.
     """
-    extremes = [np.unique([a.values.min(), a.values.max()]) for a in spec.axes]
+    extremes = [sorted({float(a.values.min()), float(a.values.max())}) for a in spec.axes]
     corners = list(itertools.product(*extremes))
+    model = get_model(spec.config.model)
+    for c in corners:  # one point at a time, with Python floats: messages like "B = 0.0 ..."
+        q = dict(spec.fixed) | {a.name: c[i] for i, a in enumerate(spec.axes)}
+        params = Params(q["sigma"], q["r"], q["A"], q["B"])
+        model.initial_state(params, point_ic(spec.config, q.get("x0"), q.get("X0")))
     pts = {a.name: np.array([c[i] for c in corners]) for i, a in enumerate(spec.axes)}
     for k, v in spec.fixed.items():
         pts[k] = np.full(len(corners), v)

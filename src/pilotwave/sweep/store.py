@@ -319,7 +319,7 @@ def check_same_sweep(path: Path, attrs: dict[str, Any], spec: SweepSpec,
     except ValueError:
         raise StoreError(path, f"store {path} has an unreadable 'spec' attribute; use --overwrite "
                                "to replace it") from None
-    here = json.loads(spec.to_json())
+    here = json.loads(json.dumps(spec.canonical()))  # keys in definition order, for messages
     diff = spec_difference(stored, here)
     if diff is not None:
         raise SpecMismatchError(path, *diff)
@@ -360,7 +360,7 @@ def spec_difference(stored: dict[str, Any], here: dict[str, Any]) -> tuple[str, 
 
 def _walk(a: Any, b: Any, path: tuple[str, ...]):
     if isinstance(a, dict) and isinstance(b, dict):
-        for k in list(a) + [k for k in b if k not in a]:
+        for k in list(b) + [k for k in a if k not in b]:
             yield from _walk(a.get(k, "absent"), b.get(k, "absent"), path + (k,))
     elif a != b:
         yield path, a, b

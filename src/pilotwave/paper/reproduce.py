@@ -1,0 +1,277 @@
+"""`pilotwave reproduce`: run every recipe through the ordinary sweep and plot code.
+
+Each figure is drawn to ``DIR/figN.png`` and ``DIR/figN.pdf``; the sweeps behind it are Zarr
+stores in ``DIR/stores/``. A rerun resumes unfinished stores and reuses finished ones, so a
+second run only redraws.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from ..errors import ParameterError, check_range
+from ..model import Params
+from ..simulation import simulate
+from .recipes import FIGURES, Figure, MapPanel, TrajectoryPanel
+
+STORE_DIR = "stores"
+
+
+@dataclass
+class Options:
+    """How `reproduce` runs: resolution and overrides for tests and quick looks."""
+
+    out: Path
+    quick: bool = False
+    grid: int | None = None          # cap every axis at this many points (tests)
+    t_end: float = 2000.0
+    preset: str = "default"
+    scheduler: str | None = None
+    progress: bool = True
+    chunk_size: int | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.out = Path(self.out)
+        self.t_end = check_range("t_end", self.t_end, gt=0.0)
+        if self.grid is not None and (isinstance(self.grid, bool) or int(self.grid) < 1):
+            raise ParameterError("grid", self.grid, "must be an integer >= 1")
+
+    @property
+    def resolution(self) -> str:
+        return "quick" if self.quick else "full"
+
+
+def store_path(opts: Options, panel: MapPanel) -> Path:
+    tag = opts.resolution if opts.grid is None else f"grid{opts.grid}"
+    return opts.out / STORE_DIR / f"{panel.store_name}-{tag}.zarr"
+
+
+def run_map(panel: MapPanel, opts: Options) -> xr.Dataset:
+    """The sweep behind a map panel (resumed from / reused in its store)."""
+    from ..sweep import make_spec, run_sweep
+
+    vary = {a.name: (a.start, a.stop, a.count(opts.quick, opts.grid)) for a in panel.axes}
+    spec = make_spec(vary, model=panel.model, ic=panel.ic, t_end=opts.t_end, preset=opts.preset,
+                     **panel.fixed)
+    t0 = time.perf_counter()
+    ds = run_sweep(spec, store=store_path(opts, panel), scheduler=opts.scheduler,
+                   progress=opts.progress, chunk_size=opts.chunk_size)
+    opts.timings[panel.store_name] = opts.timings.get(panel.store_name, 0.0) + time.perf_counter() - t0
+    return ds
+
+
+def run_trajectory(panel: TrajectoryPanel, opts: Options, dt_out: float = 0.01) -> xr.Dataset:
+    from ..model import InitialCondition
+
+    A, B, sigma, r = panel.point
+    ic = InitialCondition(panel.ic, X0=panel.X0) if panel.ic == "custom" else panel.ic
+    return simulate(Params(sigma, r, A, B), ic, t_end=opts.t_end, dt_out=dt_out,
+                    preset=opts.preset)
+
+
+def clip_range(t_range: tuple[float, float] | None, t_end: float) -> tuple[float, float] | None:
+    """A recipe's time range, moved inside [0, t_end] for shortened test runs."""
+    if t_range is None:
+        return None
+    lo, hi = t_range
+    if hi <= t_end:
+        return t_range
+    span = min(hi - lo, t_end)
+    return (t_end - span, t_end)
+
+
+# ---------------------------------------------------------------------------------------------
+# figure builders: each returns a matplotlib Figure
+
+
+def _grid_figure(n: int, columns: int, width: float = 4.2, height: float = 3.4):
+    from ..plot.style import new_figure
+
+    rows = math.ceil(n / columns)
+    fig = new_figure(width * columns, height * rows)
+    return fig, rows
+
+
+def build_fig1(fig_spec: Figure, opts: Options):
+    from ..plot import schematic
+
+    panel = fig_spec.panels[0]
+    A, B, sigma, r = panel.point
+    ds = simulate(Params(sigma, r, A, B), "walker", t_end=min(opts.t_end, 200.0), dt_out=0.1,
+                  preset=opts.preset)
+    state = [float(ds[v][-1]) for v in ("x", "X", "Y", "Z")]
+    return schematic(state, Params(sigma, r, A, B))
+
+
+def build_fig2(fig_spec: Figure, opts: Options):
+    from ..plot import stability_summary
+
+    return stability_summary()
+
+
+def build_maps_and_trajectories(fig_spec: Figure, opts: Options):
+    """Figs. 3, 5, 6, 8: maps (and trajectories) on a grid of panels."""
+    from ..plot import behavior_map, space_time, velocity_map
+
+    fig, rows = _grid_figure(len(fig_spec.panels), fig_spec.columns)
+    axes = fig.subplots(rows, fig_spec.columns, squeeze=False).ravel()
+    for ax, panel in zip(axes, fig_spec.panels):
+        if isinstance(panel, MapPanel):
+            ds = run_map(panel, opts)
+            if panel.kind == "velocity":
+                velocity_map(ds, ax=ax)
+            else:
+                behavior_map(ds, ax=ax, legend=(panel is fig_spec.panels[0]))
+        else:
+            ds = run_trajectory(panel, opts, dt_out=0.05)
+            space_time(ds, ax=ax, t_range=clip_range(panel.t_range, opts.t_end))
+        ax.set_title(f"({panel.label}) " + ax.get_title(), loc="left", fontsize=9)
+    for ax in axes[len(fig_spec.panels):]:
+        ax.set_visible(False)
+    return fig
+
+
+def build_fig4(fig_spec: Figure, opts: Options):
+    """Space-time (with inset for b) beside the (X, Y, Z) phase portrait, one row per panel."""
+    from ..plot import phase_space, space_time
+    from ..plot.style import new_figure
+
+    n = len(fig_spec.panels)
+    fig = new_figure(10.0, 3.3 * n)
+    for i, panel in enumerate(fig_spec.panels):
+        ds = run_trajectory(panel, opts, dt_out=0.01)
+        ax = fig.add_subplot(n, 2, 2 * i + 1)
+        t_range = clip_range(panel.t_range, opts.t_end)
+        space_time(ds, ax=ax, t_range=t_range)
+        ax.set_title(f"({panel.label}) " + ax.get_title(), loc="left", fontsize=9)
+        if panel.inset is not None:
+            lo, hi = clip_range(panel.inset, opts.t_end)
+            ins = ax.inset_axes([0.62, 0.62, 0.35, 0.33])
+            space_time(ds, ax=ins, t_range=(lo, hi), max_lines=40)
+            ins.set_title("")
+            ins.tick_params(labelsize=6)
+            ins.set_xlabel("")
+            ins.set_ylabel("")
+        ax3 = fig.add_subplot(n, 2, 2 * i + 2, projection="3d")
+        phase_space(ds, ax=ax3, t_range=t_range)
+    return fig
+
+
+def _curve(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    B = ds["B"].values
+    v = np.abs(ds["sample_mean_velocity_run"].values) / math.sqrt(float(ds.attrs["r"]) - 1.0)
+    return B, v, ds["behavior"].values
+
+
+def dip_and_peak(walker: xr.Dataset, rest: xr.Dataset) -> tuple[float | None, float | None]:
+    """Fig. 7(d, e): B at the first dip of the walker curve among runaway walkers, and at the
+    first small peak of the rest curve among runaway walkers (None when there is none)."""
+    from ..analysis import Behavior
+
+    def extrema(ds: xr.Dataset, sign: float) -> list[int]:
+        B, v, beh = _curve(ds)
+        run = beh == Behavior.runaway
+        return [i for i in range(1, len(B) - 1)
+                if run[i - 1] and run[i] and run[i + 1]
+                and sign * v[i] > sign * v[i - 1] and sign * v[i] >= sign * v[i + 1]]
+
+    dips = extrema(walker, -1.0)
+    peaks = extrema(rest, +1.0)
+    b_dip = float(walker["B"][dips[0]]) if dips else None
+    b_peak = float(rest["B"][peaks[0]]) if peaks else None
+    return b_dip, b_peak
+
+
+def build_fig7(fig_spec: Figure, opts: Options):
+    from ..model import InitialCondition
+    from ..plot import behavior_map, velocity_map, velocity_series
+    from ..plot.style import new_figure
+
+    panels = {p.label: p for p in fig_spec.panels}
+    fig = new_figure(11.0, 10.0)
+    gs = fig.add_gridspec(3, 2)
+    grid = run_map(panels["a"], opts)
+    behavior_map(grid, ax=fig.add_subplot(gs[0, 0]))
+    velocity_map(grid, ax=fig.add_subplot(gs[0, 1]))
+    walker = run_map(panels["c"], opts)
+    rest = run_map(panels["c0"], opts)
+    ax = fig.add_subplot(gs[1, :])
+    for ds, style, color, lab in ((walker, "-.", "#1f4fd6", r"$X_0=\sqrt{r-1}$"),
+                                  (rest, "-", "#d62728", r"$X_0=0$")):
+        B, v, _ = _curve(ds)
+        ax.plot(B, v, style, color=color, label=lab, lw=1.2)
+    ax.set_xlabel(r"$B$")
+    ax.set_ylabel(r"$|\langle X\rangle|/\sqrt{r-1}$")
+    ax.legend(frameon=False)
+    ax.set_title("(c) " + r"$A=1,\ \sigma=r=10$", loc="left", fontsize=9)
+    b_dip, b_peak = dip_and_peak(walker, rest)
+    fixed = panels["c"].fixed
+    for k, (B, X0, lab) in enumerate(((b_dip, 3.0, "d"), (b_peak, 0.0, "e"))):
+        a = fig.add_subplot(gs[2, k])
+        if B is None:
+            a.text(0.5, 0.5, "no such point on this grid", ha="center", transform=a.transAxes)
+            a.set_axis_off()
+            continue
+        ax.annotate("", xy=(B, 0.02), xytext=(B, 0.25), arrowprops=dict(arrowstyle="->"))
+        ds = simulate(Params(fixed["sigma"], fixed["r"], fixed["A"], B),
+                      InitialCondition("custom", X0=X0), t_end=opts.t_end, dt_out=0.01,
+                      preset=opts.preset)
+        velocity_series(ds, ax=a, t_range=clip_range((1950.0, 2000.0), opts.t_end))
+        a.set_title(f"({lab}) B = {B:.3f}, " + r"$X_0$" + f" = {X0:g}", loc="left", fontsize=9)
+    return fig
+
+
+BUILDERS = {"fig1": build_fig1, "fig2": build_fig2, "fig3": build_maps_and_trajectories,
+            "fig4": build_fig4, "fig5": build_maps_and_trajectories,
+            "fig6": build_maps_and_trajectories, "fig7": build_fig7,
+            "fig8": build_maps_and_trajectories}
+
+
+def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = None,
+              grid: int | None = None, t_end: float = 2000.0, preset: str = "default",
+              scheduler: str | None = None, progress: bool = True,
+              report: str | Path | None = None) -> dict[str, object]:
+    """Draw the paper's figures (``only``: a subset, e.g. ["fig5"]) into ``out``."""
+    from ..plot import save
+
+    names = list(FIGURES) if not only else list(only)
+    for name in names:
+        if name not in FIGURES:
+            raise ParameterError("only", name, f"must be one of {', '.join(FIGURES)}")
+    opts = Options(Path(out), quick=quick, grid=grid, t_end=t_end, preset=preset,
+                   scheduler=scheduler, progress=progress)
+    opts.out.mkdir(parents=True, exist_ok=True)
+    written: dict[str, list[str]] = {}
+    seconds: dict[str, float] = {}
+    for name in names:
+        t0 = time.perf_counter()
+        fig = BUILDERS[name](FIGURES[name], opts)
+        fig.suptitle(f"{name}: {FIGURES[name].caption}", fontsize=10)
+        paths = []
+        for suffix in (".png", ".pdf"):
+            path = opts.out / f"{name}{suffix}"
+            fig_path = save(fig, path) if suffix == ".pdf" else _save_keep(fig, path)
+            paths.append(str(fig_path))
+        written[name] = paths
+        seconds[name] = time.perf_counter() - t0
+    summary: dict[str, object] = {"out": str(opts.out), "figures": written, "seconds": seconds,
+                                  "sweep_seconds": opts.timings, "resolution": opts.resolution}
+    if report is not None:
+        from .report import write_report
+
+        summary["report"] = str(write_report(opts, Path(report)))
+    return summary
+
+
+def _save_keep(fig, path: Path) -> str:
+    """Write a PNG without closing the figure (the PDF is written next)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=150)
+    return str(path)
