@@ -5,8 +5,10 @@ point its text names and agree with what the text says of each map (Sec. IV-VI):
 
 * Fig. 3: sigma in [0.2, 40], r in [0.2, 50] (the text's points reach sigma = 20, r = 40; the
   lobes and the band just above r_c lie inside).
-* Figs. 5, 6(a, b), 8: A in [0, 2], B in [0.05, 10] (B = 9 of Fig. 4c and A = 2 of Fig. 6c
-  inside; B = 0 is excluded because the initial position is pi/B).
+* Figs. 5, 6(a, b), 8: A in [0.01, 4], B in [0.05, 10] (B = 9 of Fig. 4c and A = 2 of Fig. 6c
+  inside, and the stability curve AB = (r-1)(sigma+1)/sigma visible for (sigma, r) = (5, 20),
+  (35, 35), (10, 20) and (10, 10); B = 0 is excluded because the initial position is pi/B, and
+  A = 0 because there the trough IC is an exact equilibrium with no round-off perturbation).
 * Fig. 6(c-f): x0 over two potential wavelengths 2 * 2 pi / B, X0 in [-2, 2] sqrt(r-1), so the
   free-walking speeds +-sqrt(r-1) are inside.
 * Fig. 7: B in [0.1, 6] (the dips near B = 1.5 and B = 3), X0 in [0, 2 sqrt(r-1)].
@@ -73,7 +75,7 @@ class Figure:
 
 
 def AB_axes() -> tuple[Axis, Axis]:
-    return (Axis("A", 0.0, 2.0, 200, 32), Axis("B", 0.05, 10.0, 200, 32))
+    return (Axis("A", 0.01, 4.0, 200, 32), Axis("B", 0.05, 10.0, 200, 32))
 
 
 def basin_axes(B: float, r: float) -> tuple[Axis, Axis]:

@@ -10,7 +10,9 @@ solver), implemented after Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4
 * the 4th-order continuous extension (dense output), used for the uniform output grid, the
   window start and the local extrema of the velocity; sampling never alters the step sequence;
 * compensated (Kahan) summation of the state update, so that increments below half an ulp of
-  ``x`` (a particle parked on a trough feels sin(fl(pi)) ~ 1.2e-16) are not lost;
+  ``x`` (a particle parked on a trough feels sin(fl(pi)) ~ 1.2e-16) are not lost, and of the
+  time (uncompensated, t drifts by ~1e-9 over 1e5 steps to t = 2000, and so would every sample
+  of a walker at speed 3, by 5e-9);
 * optional variational equations (Jacobian-vector products at every stage) for the largest
   Lyapunov exponent, renormalised after every accepted step (Benettin et al.). The error norm
   covers the physical state only, so the step sequence is the same with or without them.
@@ -262,6 +264,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
 
     h = initial_step(rhs, z, p, k1, rtol, atol, h_max, ys, k2)
     t = 0.0
+    tcomp = 0.0      # Kahan compensation of t: sample times do not drift over 1e5 steps
     status = L.STATUS_OK
     accepted = 0
     rejected = 0
@@ -370,7 +373,12 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
         # ---- accepted: continuous extension of the state
         lfacold = max(lerr, LOG_FACOLD_MIN)
         accepted += 1
-        t_new = t_end if last else t + h
+        if last:
+            t_new = t_end
+        else:
+            dt_c = h - tcomp
+            t_new = t + dt_c
+            tcomp = (t_new - t) - dt_c
         for i in range(n):
             comp[i] = (ynew[i] - z[i]) - dcomp[i]
             rc[0, i] = z[i]

@@ -1,0 +1,159 @@
+"""Disordered potentials: exact reduction at zero strength, reproducibility, validation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pilotwave.errors import ParameterError
+from pilotwave.model import FULL, LOWMEMORY, InitialCondition, Params
+from pilotwave.model.disorder import (DisorderedModel, disordered, ensemble, model_from_spec,
+                                      parse_disorder, potential_force, realisation,
+                                      well_value)
+from pilotwave.model.multimode import multimode_model
+from pilotwave.simulation import trajectory
+
+P = Params(10.0, 10.0, 1.0, 5.0)
+
+
+def run(model, ic="walker", t_end=300.0, params=P, lyapunov=True):
+    return trajectory(params, ic, model=model, t_end=t_end, dt_out=0.25, lyapunov=lyapunov)
+
+
+def same(a, b) -> bool:
+    return (np.array_equal(a.samples, b.samples)
+            and np.array_equal(a.features, b.features, equal_nan=True)
+            and np.array_equal(a.maxima, b.maxima, equal_nan=True))
+
+
+@pytest.mark.parametrize("kind", ["phase", "depth"])
+@pytest.mark.parametrize("ic", ["stationary", "walker", InitialCondition("custom", X0=1.1)],
+                         ids=["stationary", "walker", "custom"])
+def test_zero_strength_is_the_clean_model_bit_for_bit(kind, ic):
+    clean = run(FULL, ic)
+    dirty = run(disordered(FULL, kind, 0.0, seed=12345), ic)
+    assert same(clean, dirty)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("base", [LOWMEMORY, multimode_model("bessel", 16)],
+                         ids=["lowmemory", "multimode"])
+def test_zero_strength_other_models(base):
+    params = Params(5.0, 5.0, 1.0, 0.5) if base is LOWMEMORY else P
+    for kind in ("phase", "depth"):
+        assert same(run(base, "walker", params=params),
+                    run(disordered(base, kind, 0.0, 3), "walker", params=params))
+
+
+def test_same_seed_same_result_different_seed_different():
+    for kind in ("phase", "depth"):
+        a = run(disordered(FULL, kind, 0.4, seed=7))
+        b = run(disordered(FULL, kind, 0.4, seed=7))
+        c = run(disordered(FULL, kind, 0.4, seed=8))
+        assert same(a, b)
+        assert not np.array_equal(a.samples, c.samples)
+        assert not np.array_equal(a.samples, run(FULL).samples)
+
+
+def test_bad_strength_seed_and_kind_are_refused():
+    for S in (-0.1, -1e-300, float("nan"), float("inf"), "abc", None):
+        with pytest.raises(ParameterError, match="strength"):
+            disordered(FULL, "phase", S, 1)
+    for seed in (-1, 1.5, 2 ** 53, "x"):
+        with pytest.raises(ParameterError, match="seed"):
+            disordered(FULL, "phase", 0.1, seed)
+    with pytest.raises(ParameterError):
+        disordered(FULL, "amplitude", 0.1, 1)
+    with pytest.raises(ParameterError):
+        disordered(FULL, "phase", 0.1, 1, wells=-3)
+    with pytest.raises(ParameterError):
+        disordered(disordered(FULL, "phase", 0.1, 1), "depth", 0.1, 1)
+    for text in ("phase:-1", "phase:nan", "depth", "size:0.1", "phase:x"):
+        with pytest.raises(ParameterError):
+            parse_disorder(text)
+    assert parse_disorder("depth:0.25") == ("depth", 0.25)
+
+
+def test_random_numbers_reproducible_and_uniform():
+    n = np.arange(-2000, 2000)
+    xi = np.array([well_value(42, int(k), 0) for k in n])
+    assert np.array_equal(xi, realisation(42, n))          # numba == pure Python
+    assert np.all((xi >= -1) & (xi < 1))
+    assert abs(xi.mean()) < 0.05 and abs(xi.var() - 1 / 3) < 0.02
+    assert abs(np.corrcoef(xi[:-1], xi[1:])[0, 1]) < 0.05
+    assert not np.array_equal(xi, realisation(43, n))
+    # far wells and a periodic lattice
+    big = [10 ** 12, -10 ** 15]
+    assert np.array_equal([well_value(42, k, 0) for k in big], realisation(42, big))
+    per = realisation(42, n, wells=256)
+    assert np.array_equal(per[:256], per[256:512])
+
+
+@pytest.mark.parametrize("kind", ["phase", "depth"])
+def test_force_is_smooth_and_jvp_consistent(kind):
+    m = disordered(FULL, kind, 0.8, seed=5)
+    p = m.pack(P)
+    off = int(p[-1])
+    assert off == 4 and p[off] == 0.8 and p[off + 1] == 5
+    x = np.linspace(-3, 3, 20001)
+    g = np.array([potential_force(v, p, off)[0] for v in x])
+    dg = np.array([potential_force(v, p, off)[1] for v in x])
+    # derivative = finite difference of the force, and the force has no jumps
+    fd = np.gradient(g, x)
+    assert np.max(np.abs(fd[1:-1] - dg[1:-1])) < 1e-3 * max(1.0, np.max(np.abs(dg)))
+    assert np.max(np.abs(np.diff(g))) < 0.01
+    # at a trough centre the phase is the well's own
+    B = P.B
+    for nwell in (-2, 0, 3):
+        c = (2 * nwell + 1) * math.pi / B
+        xi = realisation(5, [nwell])[0]
+        gc = potential_force(c, p, off)[0]
+        expect = math.sin(B * c + 0.8 * math.pi * xi) if kind == "phase" else (1 + 0.8 * xi) * math.sin(B * c)
+        assert abs(gc - expect) < 1e-12
+    # Jacobian against finite differences of the right-hand side
+    y = np.array([0.37, 1.2, 0.8, 0.5])
+    J = m.jacobian(P, y)
+    eps = 1e-7
+    for i in range(4):
+        yp, ym = y.copy(), y.copy()
+        yp[i] += eps
+        ym[i] -= eps
+        a, b = np.empty(4), np.empty(4)
+        m.rhs(yp, p, a)
+        m.rhs(ym, p, b)
+        assert np.allclose((a - b) / (2 * eps), J[:, i], atol=1e-6)
+    v = np.array([0.3, -0.2, 0.9, 0.1])
+    out = np.empty(4)
+    m.jvp(y, p, v, out)
+    assert np.allclose(out, J @ v, atol=1e-12)
+
+
+def test_depth_disorder_keeps_the_equilibria():
+    m = disordered(FULL, "depth", 0.7, seed=3)
+    tr = run(m, "stationary", lyapunov=False)
+    assert np.max(np.abs(tr.samples[:, 1])) < 1e-6      # x = pi/B is still a trough
+
+
+def test_spec_names_round_trip():
+    for m in (disordered(FULL, "phase", 0.3, 9), disordered(FULL, "depth", 1.5, 2, wells=4096),
+              disordered(multimode_model("bessel", 12), "phase", 0.2, 1)):
+        assert isinstance(m, DisorderedModel)
+        again = model_from_spec(m.name)
+        assert again.name == m.name and again.rhs is m.rhs
+        assert np.array_equal(again.pack(P), m.pack(P))
+    assert model_from_spec("full") is FULL
+
+
+def test_ensemble_statistics():
+    ds = ensemble(lambda S, n: disordered(FULL, "phase", S, n), seeds=[1, 2, 3],
+                  strengths=[0.0, 0.5], params=P, ic="walker", t_end=400.0, dt_out=1.0)
+    assert ds.bounded_fraction.shape == (2,) and ds.msd.shape == (2, 401)
+    # clean B = 5 from the walker state: a runaway walker, ballistic MSD, never bounded
+    assert ds.bounded_fraction.sel(strength=0.0) == 0.0
+    assert abs(float(ds.alpha.sel(strength=0.0)) - 2.0) < 0.1
+    # realisations of S = 0 are all the same trajectory
+    assert np.ptp(ds.x_range.sel(strength=0.0).values) == 0.0
+    with pytest.raises(ParameterError):
+        ensemble(lambda S, n: FULL, seeds=[], strengths=[0.0], params=P)
