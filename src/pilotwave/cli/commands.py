@@ -5,3 +5,4 @@ from . import stability_cmd  # noqa: F401
 from . import plot_cmd  # noqa: F401
 from . import sweep_cmd  # noqa: F401
 from . import reproduce_cmd  # noqa: F401
+from . import animate_cmd  # noqa: F401

@@ -69,7 +69,7 @@ def initial_state(params: Params, ic: InitialCondition) -> np.ndarray:
         V = float(ic.X0)
         y = np.array([x0, V, V, V * V])
     y[1] += ic.perturbation
-    return y
+    return ic.checked(y)
 
 
 def equilibrium(params: Params, k: int) -> np.ndarray:
@@ -87,6 +87,24 @@ def free_walker(params: Params, x0: float = 0.0, t: float = 0.0, sign: int = 1) 
     """The steadily moving free walker for A = 0: x = x0 + X t, X = Y = +-sqrt(r-1), Z = r - 1."""
     u = sign * free_walker_speed(params)
     return np.array([x0 + u * t, u, u, params.r - 1.0])
+
+
+def wave_field(x: np.ndarray, state: np.ndarray, r: float) -> np.ndarray:
+    """The wave field h(x, t) of the wave form W = cos, recovered from the state (x_d, X, Y, Z).
+
+    h(x, t) = int_{-inf}^t cos(x - x_d(s)) e^{-(t-s)} ds. Writing x - x_d(s) = (x - x_d(t)) +
+    (x_d(t) - x_d(s)) and using the paper's definitions Y = r int sin(x_d(t) - x_d(s)) e^{-(t-s)} ds
+    and Z = r - r int cos(x_d(t) - x_d(s)) e^{-(t-s)} ds (below eq. 3):
+
+        h(x, t) = [(r - Z) cos(x - x_d) - Y sin(x - x_d)] / r,
+
+    so that the propulsion force -r dh/dx at x = x_d is Y. Zero for r = 0 (no waves).
+    """
+    x = np.asarray(x, dtype=float)
+    x_d, Y, Z = float(state[0]), float(state[2]), float(state[3])
+    if r == 0:
+        return np.zeros_like(x)
+    return ((r - Z) * np.cos(x - x_d) - Y * np.sin(x - x_d)) / r
 
 
 FULL = Model(

@@ -48,7 +48,7 @@ def free_walker_speed(params: Params) -> float:
     if not c > 1.0:
         raise ParameterError("r", params.r, "must be > e for a low-memory free walker")
     # g(v) = c sin v - v is positive just right of 0 and negative at v = pi.
-    return brentq(lambda v: c * math.sin(v) - v, 1e-12, math.pi, xtol=1e-15, rtol=4e-16)
+    return brentq(lambda v: c * math.sin(v) - v, 1e-12, math.pi, xtol=1e-15, rtol=1e-15)
 
 
 def initial_state(params: Params, ic: InitialCondition) -> np.ndarray:
@@ -60,7 +60,7 @@ def initial_state(params: Params, ic: InitialCondition) -> np.ndarray:
     else:
         y = np.array([x0, float(ic.X0)])
     y[1] += ic.perturbation
-    return y
+    return ic.checked(y)
 
 
 LOWMEMORY = Model(

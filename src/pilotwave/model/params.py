@@ -85,6 +85,16 @@ class InitialCondition:
             return self.x0
         return math.pi / require_positive_B(params.B)
 
+    def checked(self, y: "np.ndarray") -> "np.ndarray":
+        """``y`` if every component is finite, else a ParameterError naming the culprit."""
+        import numpy as np
+
+        if not np.all(np.isfinite(y)):
+            name = "X0" if self.kind == "custom" else "perturbation"
+            raise ParameterError(name, self.X0 if self.kind == "custom" else self.perturbation,
+                                 "gives a non-finite initial state (X0**2 overflows)")
+        return y
+
     def describe(self) -> str:
         s = self.kind
         if self.kind == "custom":

@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from ..analysis.classify import COLORS, Behavior
+from ..model.full import wave_field
 from ..stability import discriminant_map, stability_map
 from .style import fmt, new_figure, param_text, root_figure, styled
 
@@ -145,14 +146,6 @@ def _params(params: Any) -> dict[str, float]:
     if missing:
         raise ValueError(f"params lacks {', '.join(missing)}")
     return {n: float(d[n]) for n in ("sigma", "r", "A", "B")}
-
-
-def wave_field(x: np.ndarray, state: Sequence[float], r: float) -> np.ndarray:
-    """h(x) = [(r - Z) cos(x - x_d) - Y sin(x - x_d)] / r (zero for r = 0: no waves)."""
-    x_d, _, Y, Z = (float(v) for v in state[:4])
-    if r == 0:
-        return np.zeros_like(x)
-    return ((r - Z) * np.cos(x - x_d) - Y * np.sin(x - x_d)) / r
 
 
 @styled

@@ -1,0 +1,33 @@
+"""`pilotwave animate`: the particle riding its wave field over the potential."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from . import options as o
+from .app import app
+
+
+@app.command()
+def animate(
+    out: Annotated[Path, typer.Option("--out", help="animation file: .gif (Pillow) or .mp4 (ffmpeg)")],
+    sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
+    ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
+    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0,
+    t_start: Annotated[Optional[float], typer.Option("--t-start", help="first frame time (default t_end - 50)")] = None,
+    frames: Annotated[int, typer.Option("--frames", help="number of frames")] = 200,
+    fps: Annotated[int, typer.Option("--fps", help="frames per second")] = 20,
+    preset: o.Preset = "default",
+) -> None:
+    """Animate x_d(t) and the wave field h(x, t) (full model, W = cos)."""
+    from ..plot.animate import animate as run
+    from ..simulation import as_ic, simulate
+
+    params = o.params_from(sigma, r, A, B)
+    ds = simulate(params, as_ic(ic, x0, X0, perturbation), t_end=t_end, dt_out=min(0.05, t_end / 10),
+                  preset=preset)
+    lo = max(0.0, t_end - 50.0) if t_start is None else t_start
+    typer.echo(str(run(ds, out, frames=frames, fps=fps, t_range=(lo, t_end))))
