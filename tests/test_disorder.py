@@ -110,7 +110,10 @@ def test_force_is_smooth_and_jvp_consistent(kind):
         c = (2 * nwell + 1) * math.pi / B
         xi = realisation(5, [nwell])[0]
         gc = potential_force(c, p, off)[0]
-        expect = math.sin(B * c + 0.8 * math.pi * xi) if kind == "phase" else (1 + 0.8 * xi) * math.sin(B * c)
+        if kind == "phase":
+            expect = math.sin(B * c + 0.8 * math.pi * xi)
+        else:
+            expect = (1 + 0.8 * xi) * math.sin(B * c)
         assert abs(gc - expect) < 1e-12
     # Jacobian against finite differences of the right-hand side
     y = np.array([0.37, 1.2, 0.8, 0.5])
@@ -131,9 +134,16 @@ def test_force_is_smooth_and_jvp_consistent(kind):
 
 
 def test_depth_disorder_keeps_the_equilibria():
+    """Depth disorder leaves the zeros k pi/B of the force where they were."""
     m = disordered(FULL, "depth", 0.7, seed=3)
-    tr = run(m, "stationary", lyapunov=False)
-    assert np.max(np.abs(tr.samples[:, 1])) < 1e-6      # x = pi/B is still a trough
+    p = m.pack(P)
+    out = np.empty(4)
+    for k in range(-7, 8):
+        m.rhs(np.array([k * math.pi / P.B, 0.0, 0.0, 0.0]), p, out)
+        assert np.max(np.abs(out)) < 1e-13             # sin(k pi) round-off times sigma
+    # below the weakest well's r_c = 1 + A (1 - 0.7) B sigma/(sigma + 1) = 2.36 it stays put
+    tr = run(m, "stationary", params=Params(10.0, 2.0, 1.0, 5.0), lyapunov=False)
+    assert np.max(np.abs(tr.samples[:, 1])) < 1e-12
 
 
 def test_spec_names_round_trip():

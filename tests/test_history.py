@@ -10,7 +10,7 @@ from scipy.special import j1
 
 from pilotwave.errors import ParameterError
 from pilotwave.history import (force_of, modes_force, sin_force, solve_history, solve_wave)
-from pilotwave.model import InitialCondition, Params
+from pilotwave.model import Params
 from pilotwave.model.multimode import multimode_model
 from pilotwave.simulation import trajectory
 

@@ -51,9 +51,9 @@ def test_sin_functions_equal_the_4d_ones():
         m.jvp(y, p, v, o2)
         assert np.array_equal(o1, o2)
         assert np.array_equal(FULL.jacobian(P, y), m.jacobian(P, y))
-    for ic in ("stationary", "walker", InitialCondition("custom", X0=0.4)):
-        assert np.array_equal(FULL.initial_state(P, InitialCondition(ic) if isinstance(ic, str) else ic),
-                              m.initial_state(P, InitialCondition(ic) if isinstance(ic, str) else ic))
+    for ic in (InitialCondition("stationary"), InitialCondition("walker"),
+               InitialCondition("custom", X0=0.4)):
+        assert np.array_equal(FULL.initial_state(P, ic), m.initial_state(P, ic))
 
 
 # ------------------------------------------------------------------ the general system
@@ -136,6 +136,25 @@ def test_trajectories_converge_in_the_number_of_modes():
     assert errs[0] > 1e-2
     assert all(b < a / 10 for a, b in zip(errs, errs[1:]))
     assert np.max(np.abs(run(16) - ref)) < 1e-7
+
+
+def test_wave_field_from_the_state():
+    from pilotwave.model.full import wave_field as wave_field_4d
+    from pilotwave.model.multimode import wave_field
+
+    y = np.array([0.7, 1.1, 0.8, 0.3])
+    xs = np.linspace(-5, 5, 11)
+    assert np.allclose(wave_field(multimode_model("sin"), xs, y, 10.0),
+                       wave_field_4d(xs, y, 10.0), atol=1e-15)
+    # a walker of the Bessel wave: -r dh/dx at the particle is the memory force, and at rest
+    # since -infinity the field is W itself, centred on the particle
+    m = multimode_model("bessel", 32)
+    y = m.initial_state(P, InitialCondition("walker"))
+    e = 1e-6
+    dh = (wave_field(m, y[0] + e, y, P.r) - wave_field(m, y[0] - e, y, P.r)) / (2 * e)
+    assert abs(-P.r * dh - memory_force(m, y)) < 1e-7
+    rest = m.initial_state(P, InitialCondition("stationary"))
+    assert np.allclose(wave_field(m, rest[0] + xs, rest, P.r), j0(xs), atol=1e-14)
 
 
 # ------------------------------------------------------------------ spectra

@@ -45,6 +45,7 @@ from __future__ import annotations
 import ctypes
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import numba as nb
@@ -403,8 +404,11 @@ def solve_history(force, params: Params, x0: float, X0: float, t_end: float, *,
         F = np.zeros(N + 1)
         xs[0], Xs[0] = x0, X0
         if numba_f:
-            passes += _hermite_kernel(force, qv, s, r, A, B, hl, W0 * m, xs, Xs, G, Gd, F,
-                                      EXTRAP)
+            with warnings.catch_warnings():
+                # forces calling scipy's cephes through ctypes cannot be cached: harmless
+                warnings.simplefilter("ignore", nb.NumbaWarning)
+                passes += _hermite_kernel(force, qv, s, r, A, B, hl, W0 * m, xs, Xs, G, Gd,
+                                          F, EXTRAP)
         else:
             passes += _hermite_python(force, fprime, fsecond, s, r, A, B, hl, W0 * m, xs, Xs,
                                       G, Gd, F, EXTRAP)

@@ -32,10 +32,10 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(0)
     except _cex.UsageError as exc:
         _fail(exc.format_message().replace("\n", " "))
-    except (_cex.Abort, KeyboardInterrupt):
+    except (typer.Abort, KeyboardInterrupt):
         sys.stderr.write("pilotwave: interrupted\n")
         sys.exit(130)
-    except _cex.Exit as exc:
+    except typer.Exit as exc:
         sys.exit(exc.exit_code)
     except _cex.ClickException as exc:
         _fail(exc.format_message().replace("\n", " "))

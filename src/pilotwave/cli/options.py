@@ -10,7 +10,7 @@ Sigma = Annotated[Optional[float], typer.Option("--sigma", help="inverse dimensi
 R = Annotated[Optional[float], typer.Option("--r", help="wave-memory force coefficient r (>= 0)")]
 A = Annotated[Optional[float], typer.Option("--A", help="sinusoidal force amplitude A (>= 0)")]
 B = Annotated[Optional[float], typer.Option("--B", help="wavelength ratio B (> 0 where pi/B is used)")]
-Model = Annotated[str, typer.Option("--model", help="full (eq. 3) or lowmemory (eqs. 8-9)")]
+Model = Annotated[str, typer.Option("--model", help="full (eq. 3), lowmemory (eqs. 8-9) or multimode (eq. 2, --wave)")]
 IC = Annotated[str, typer.Option("--ic", help="stationary | walker | custom")]
 X0pos = Annotated[Optional[float], typer.Option("--x0", help="initial position (custom IC; default pi/B)")]
 X0vel = Annotated[Optional[float], typer.Option("--X0", help="initial velocity (custom IC: (x0, X0, X0, X0^2))")]
@@ -35,3 +35,42 @@ def params_from(sigma: float | None, r: float | None, A: float | None, B: float 
         if value is None:
             raise ParameterError(name, None, f"is required (--{name})")
     return Params(sigma, r, A, B)
+
+
+Wave = Annotated[Optional[str], typer.Option("--wave", help="multimode wave form: sin | bessel | bessel-gauss")]
+Modes = Annotated[Optional[int], typer.Option("--modes", help="multimode: number of wavenumbers M")]
+Decay = Annotated[Optional[float], typer.Option("--decay", help="bessel-gauss: spatial decay length delta")]
+Disorder = Annotated[Optional[str], typer.Option("--disorder", help="disordered potential: phase:S or depth:S")]
+Seed = Annotated[Optional[int], typer.Option("--seed", help="disorder realisation (with --disorder)")]
+
+
+def model_spec(model: str, wave: str | None = None, modes: int | None = None,
+               decay: float | None = None, disorder: str | None = None,
+               seed: int | None = None) -> str:
+    """The model name that ``pilotwave.model.get_model`` resolves, from the CLI options.
+
+    ``--model multimode --wave bessel --modes 32`` becomes ``multimode[wave=bessel,modes=32]``;
+    ``--disorder phase:0.3 --seed 7`` appends ``+disorder[kind=phase,strength=0.3,seed=7]``.
+    The model is built once here so that bad values fail before any work starts.
+    """
+    from ..errors import ParameterError
+    from ..model import get_model
+
+    if model != "multimode":
+        for name, value in (("wave", wave), ("modes", modes), ("decay", decay)):
+            if value is not None:
+                raise ParameterError(name, value, "is only used with --model multimode")
+        spec = model
+    else:
+        items = [f"{k}={v}" for k, v in (("wave", wave), ("modes", modes), ("decay", decay))
+                 if v is not None]
+        spec = "multimode" + (f"[{','.join(items)}]" if items else "")
+    if disorder is not None:
+        from ..model.disorder import parse_disorder
+
+        kind, strength = parse_disorder(disorder)
+        spec += f"+disorder[kind={kind},strength={strength!r},seed={0 if seed is None else seed}]"
+    elif seed is not None:
+        raise ParameterError("seed", seed, "is only used with --disorder")
+    get_model(spec)
+    return spec

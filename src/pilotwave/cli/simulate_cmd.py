@@ -17,7 +17,9 @@ OUT_SUFFIXES = (".nc", ".csv", ".zarr")
 @app.command()
 def simulate(
     sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
-    model: o.Model = "full", ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
+    model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
+    disorder: o.Disorder = None, seed: o.Seed = None,
+    ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
     preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
     max_step: o.MaxStep = None,
@@ -31,6 +33,7 @@ def simulate(
     if out is not None and out.suffix not in OUT_SUFFIXES:
         raise ParameterError("out", str(out), f"must end in one of {', '.join(OUT_SUFFIXES)}")
     params = o.params_from(sigma, r, A, B)
+    model = o.model_spec(model, wave, modes, decay, disorder, seed)
     tr = trajectory(params, as_ic(ic, x0, X0, perturbation), model=model, t_end=t_end,
                     dt_out=dt_out, preset=preset, rtol=rtol, atol=atol, max_step=max_step)
     ds = tr.to_dataset()
@@ -39,7 +42,7 @@ def simulate(
     if plot is not None:
         from ..plot import save, trajectory_panel
 
-        save(trajectory_panel(ds), plot)
+        save(trajectory_panel(ds[["x", tr.model.variables[1]]]), plot)
     summary = {
         "steps_accepted": int(tr.feature("steps_accepted")),
         "steps_rejected": int(tr.feature("steps_rejected")),
@@ -75,7 +78,9 @@ def write_samples(ds, out: Path) -> None:
 @app.command()
 def classify(
     sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
-    model: o.Model = "full", ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
+    model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
+    disorder: o.Disorder = None, seed: o.Seed = None,
+    ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
     preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
     window: o.Window = 0.5, lyapunov: o.Lyapunov = True,
@@ -88,6 +93,7 @@ def classify(
     from ..solvers import resolve_settings
 
     params = o.params_from(sigma, r, A, B)
+    model = o.model_spec(model, wave, modes, decay, disorder, seed)
     init = as_ic(ic, x0, X0, perturbation)
     cfg = RunConfig(model=model, ic=init.kind, perturbation=perturbation, t_end=t_end,
                     window=window, dt_out=dt_out, settings=resolve_settings(preset, rtol, atol),

@@ -12,13 +12,20 @@ MODELS: dict[str, Model] = {m.name: m for m in (FULL, LOWMEMORY)}
 
 
 def get_model(name: str | Model) -> Model:
-    """Look a model up by name (``full`` or ``lowmemory``)."""
+    """Look a model up by name: ``full``, ``lowmemory``, a multi-mode spec such as
+    ``multimode[wave=bessel,modes=32]``, any of them followed by
+    ``+disorder[kind=phase,strength=0.3,seed=7]`` (the names models carry, so a stored name
+    rebuilds its model)."""
     if isinstance(name, Model):
         return name
-    try:
+    if name in MODELS:
         return MODELS[name]
-    except KeyError:
-        raise ParameterError("model", name, f"must be one of {', '.join(MODELS)}") from None
+    if isinstance(name, str) and (name.startswith("multimode") or "+disorder[" in name):
+        from .disorder import model_from_spec
+
+        return model_from_spec(name)
+    raise ParameterError("model", name, "must be full, lowmemory or multimode[...] "
+                         "(optionally +disorder[...])")
 
 
 __all__ = ["FULL", "LOWMEMORY", "MODELS", "IC_KINDS", "InitialCondition", "Model", "Params",

@@ -44,6 +44,9 @@ import numpy as np
 
 from ..errors import ParameterError, check_finite
 from .base import Model
+from . import full as _full
+from . import lowmemory as _lowmemory
+from . import multimode as _multimode
 from .params import InitialCondition, Params
 
 KINDS = ("phase", "depth")
@@ -148,26 +151,75 @@ def _correction(x, p):
     return A * (g - math.sin(B * x)), A * (dg - B * math.cos(B * x))
 
 
-@functools.lru_cache(maxsize=None)
+@nb.njit(cache=True, inline="always")
+def _add_correction(y, p, out):
+    c, _ = _correction(y[0], p)
+    if c != 0.0:
+        out[1] += p[0] * c
+
+
+@nb.njit(cache=True, inline="always")
+def _add_correction_jvp(y, p, v, out):
+    _, dc = _correction(y[0], p)
+    if dc != 0.0:
+        out[1] += p[0] * dc * v[0]
+
+
+# One module-level rhs/jvp pair per base model. Not built by a factory on purpose: numba can
+# cache the kernel's specialisation for a module-level function, never for a closure, and a
+# closure-typed kernel fails when numba pickles its cache index.
+@nb.njit(cache=True)
+def full_rhs(y, p, out):
+    _full.rhs(y, p, out)
+    _add_correction(y, p, out)
+
+
+@nb.njit(cache=True)
+def full_jvp(y, p, v, out):
+    _full.jvp(y, p, v, out)
+    _add_correction_jvp(y, p, v, out)
+
+
+@nb.njit(cache=True)
+def lowmemory_rhs(y, p, out):
+    _lowmemory.rhs(y, p, out)
+    _add_correction(y, p, out)
+
+
+@nb.njit(cache=True)
+def lowmemory_jvp(y, p, v, out):
+    _lowmemory.jvp(y, p, v, out)
+    _add_correction_jvp(y, p, v, out)
+
+
+@nb.njit(cache=True)
+def multimode_rhs(y, p, out):
+    _multimode.rhs(y, p, out)
+    _add_correction(y, p, out)
+
+
+@nb.njit(cache=True)
+def multimode_jvp(y, p, v, out):
+    _multimode.jvp(y, p, v, out)
+    _add_correction_jvp(y, p, v, out)
+
+
+_WRAPPERS = {
+    _full.rhs: (full_rhs, full_jvp),
+    _lowmemory.rhs: (lowmemory_rhs, lowmemory_jvp),
+    _multimode.rhs: (multimode_rhs, multimode_jvp),
+}
+
+
 def _wrappers(base_rhs, base_jvp):
     """Compiled rhs/jvp of the disordered version of a model (one pair per base model; the
     kind, strength and seed are read from p, so every realisation shares them)."""
-
-    @nb.njit
-    def rhs(y, p, out):
-        base_rhs(y, p, out)
-        c, _ = _correction(y[0], p)
-        if c != 0.0:
-            out[1] += p[0] * c
-
-    @nb.njit
-    def jvp(y, p, v, out):
-        base_jvp(y, p, v, out)
-        _, dc = _correction(y[0], p)
-        if dc != 0.0:
-            out[1] += p[0] * dc * v[0]
-
-    return rhs, jvp
+    try:
+        return _WRAPPERS[base_rhs]
+    except KeyError:
+        raise ParameterError("model", getattr(base_rhs, "__name__", base_rhs),
+                             "disorder is available for the full, lowmemory and multimode "
+                             "models") from None
 
 
 # ------------------------------------------------------------------------------ the model
@@ -289,7 +341,11 @@ def model_from_spec(spec: str) -> Model:
         key, eq, val = (s.strip() for s in item.partition("="))
         if not eq or key not in ("kind", "strength", "seed", "wells"):
             raise ParameterError("model", spec, f"bad disorder item {item!r}")
-        kw[key] = val if key == "kind" else (float(val) if key == "strength" else int(val))
+        try:
+            kw[key] = val if key == "kind" else (float(val) if key == "strength" else int(val))
+        except ValueError:
+            raise ParameterError(key, val, "must be a number" if key == "strength"
+                                 else "must be an integer") from None
     return disordered(base, **kw)
 
 
@@ -307,6 +363,7 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
              strengths: Sequence[float], params: Params,
              ic: str | InitialCondition = "stationary", *, t_end: float = 2000.0,
              dt_out: float = 1.0, preset: str = "default", bound_wells: float = 4.0,
+             bound_faraday: float = 4.0,
              fit_from: float = 0.05, lag_max: float = 0.1, progress: bool = False):
     """Localisation statistics over disorder realisations, per strength.
 
@@ -316,8 +373,11 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
 
     Returns an xarray Dataset with, per strength:
       ``bounded_fraction``  fraction of trajectories whose x range over the second half of the
-                            run is below ``bound_wells`` potential wavelengths 2 pi/B (trapped:
-                            at rest or back and forth; runaway and diffusive walkers leave);
+                            run is below L_b = max(bound_wells 2 pi/B, bound_faraday 2 pi): a few
+                            potential wells, or a few of the particle's own wavelengths 2 pi (the
+                            size of a back-and-forth orbit, paper Sec. IV), whichever is larger.
+                            Trapped states (at rest, back and forth) stay inside; runaway and
+                            diffusive walkers leave;
       ``alpha``             exponent of the ensemble MSD(t) = <(x(t) - x(0))^2> ~ t^alpha,
                             fitted on t in [fit_from t_end, t_end] (2 ballistic, 1 diffusive,
                             0 localised);
@@ -335,7 +395,10 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
     strengths = [check_strength(s) for s in strengths]
     if not seeds or not strengths:
         raise ParameterError("seeds/strengths", (seeds, strengths), "must not be empty")
+    if not params.B > 0.0:
+        raise ParameterError("B", params.B, "must be > 0 for the wells of a disordered lattice")
     wl = 2.0 * math.pi / params.B
+    L_b = max(bound_wells * wl, bound_faraday * 2.0 * math.pi)
     nS, nN = len(strengths), len(seeds)
     n_t = int(math.floor(t_end / dt_out * (1 + 1e-12))) + 1
     tgrid = np.arange(n_t) * dt_out
@@ -346,7 +409,8 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
     alpha_t = np.full((nS, nN), np.nan)
     t0 = time.perf_counter()
     half = n_t // 2
-    lags = np.unique(np.round(np.geomspace(1, max(2, int(lag_max * t_end / dt_out)), 24)).astype(int))
+    n_lag = max(2, int(lag_max * t_end / dt_out))
+    lags = np.unique(np.round(np.geomspace(1, n_lag, 24)).astype(int))
     for i, S in enumerate(strengths):
         for j, n in enumerate(seeds):
             tr = trajectory(params, ic, model=model_factory(S, n), t_end=t_end, dt_out=dt_out,
@@ -355,7 +419,7 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
             disp2[i, j] = (x - x[0]) ** 2
             xh = x[half:]
             xr_range[i, j] = float(np.max(xh) - np.min(xh))
-            bounded[i, j] = xr_range[i, j] < bound_wells * wl and tr.feature("status") == 0
+            bounded[i, j] = xr_range[i, j] < L_b and tr.feature("status") == 0
             speed[i, j] = abs(tr.feature("sample_mean_velocity_run"))
             tamsd = np.array([np.mean((xh[L:] - xh[:-L]) ** 2) for L in lags if L < xh.size])
             alpha_t[i, j] = msd_exponent(lags[:tamsd.size] * dt_out, tamsd + 1e-300,
@@ -378,7 +442,8 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
             "msd": (("strength", "time"), msd),
         },
         coords={"strength": np.array(strengths), "seed": np.array(seeds), "time": tgrid},
-        attrs={"bound_wells": bound_wells, "wavelength": wl, "t_end": t_end,
+        attrs={"bound_wells": bound_wells, "bound_faraday": bound_faraday, "bound_length": L_b,
+               "wavelength": wl, "t_end": t_end,
                "fit_from": fit_from, **params.as_dict(),
                "initial_condition": ic if isinstance(ic, str) else ic.describe(),
                "elapsed_s": time.perf_counter() - t0},

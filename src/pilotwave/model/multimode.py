@@ -199,7 +199,7 @@ def _initial_state(params: Params, ic: InitialCondition, spec: Spectrum) -> np.n
             y[2::2] = V * a / D
             y[3::2] = V * V * (k * k) * a / D
     y[1] += ic.perturbation
-    return y
+    return ic.checked(y)
 
 
 @dataclass(frozen=True)
@@ -303,6 +303,33 @@ def model_from_spec(spec: str) -> MultiModeModel:
                 raise ParameterError("model", spec, f"unknown key {key!r} (wave, modes, "
                                      "decay, rule)")
     return multimode_model(**kw)
+
+
+def wave_field(model: MultiModeModel, x, state: np.ndarray, r: float) -> np.ndarray:
+    """The wave field h(x, t) = int W(x - x_d(s)) e^{-(t-s)} ds recovered from the state.
+
+    With x - x_d(s) = (x - x_d(t)) + (x_d(t) - x_d(s)) and the definitions of Y_j, Z_j:
+    h = sum_j c_j [C_j cos(k_j (x - x_d)) - S_j sin(k_j (x - x_d))], C_j = 1 - Z_j / R_j,
+    S_j = Y_j / (r c_j k_j); the propulsion force -r dh/dx at x = x_d is sum_j Y_j. For the sin
+    wave this is ``full.wave_field``. Zero for r = 0 (no waves); modes with c_j = 0 carry none.
+    """
+    spec = model.spectrum
+    k, c = spec.k_array, spec.c_array
+    x = np.asarray(x, dtype=np.float64)
+    state = np.asarray(state, dtype=np.float64)
+    if r == 0:
+        return np.zeros_like(x)
+    Y, Z = state[2::2], state[3::2]
+    h = np.zeros_like(x)
+    u = x - state[0]
+    for j in range(k.size):
+        if c[j] == 0.0:
+            continue
+        R = r * c[j] * k[j] * k[j]
+        C = 1.0 - Z[j] / R
+        S = Y[j] / (r * c[j] * k[j])
+        h = h + c[j] * (C * np.cos(k[j] * u) - S * np.sin(k[j] * u))
+    return h
 
 
 def memory_force(model: MultiModeModel, y: np.ndarray) -> np.ndarray:
