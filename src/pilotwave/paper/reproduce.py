@@ -99,6 +99,17 @@ def _grid_figure(n: int, columns: int, width: float = 4.2, height: float = 3.4):
     return fig, rows
 
 
+def label_panel(ax, label: str) -> None:
+    """Put "(label) <title>" at the left, replacing the centred title the plot drew."""
+    title = ax.get_title() or ax.get_title(loc="left")
+    ax.set_title("")
+    ax.set_title(f"({label}) {title}".rstrip(), loc="left", fontsize=9)
+
+
+def point_title(point: tuple[float, float, float, float]) -> str:
+    return r"$(A, B, \sigma, r) = $" + "({:g}, {:g}, {:g}, {:g})".format(*point)
+
+
 def build_fig1(fig_spec: Figure, opts: Options):
     from ..plot import schematic
 
@@ -132,7 +143,8 @@ def build_maps_and_trajectories(fig_spec: Figure, opts: Options):
         else:
             ds = run_trajectory(panel, opts, dt_out=0.05)
             space_time(ds, ax=ax, t_range=clip_range(panel.t_range, opts.t_end))
-        ax.set_title(f"({panel.label}) " + ax.get_title(), loc="left", fontsize=9)
+            ax.set_title(point_title(panel.point))
+        label_panel(ax, panel.label)
     for ax in axes[len(fig_spec.panels):]:
         ax.set_visible(False)
     return fig
@@ -145,12 +157,14 @@ def build_fig4(fig_spec: Figure, opts: Options):
 
     n = len(fig_spec.panels)
     fig = new_figure(10.0, 3.3 * n)
+    gs = fig.add_gridspec(n, 2, width_ratios=[1.5, 1.0])
     for i, panel in enumerate(fig_spec.panels):
         ds = run_trajectory(panel, opts, dt_out=0.01)
-        ax = fig.add_subplot(n, 2, 2 * i + 1)
+        ax = fig.add_subplot(gs[i, 0])
         t_range = clip_range(panel.t_range, opts.t_end)
         space_time(ds, ax=ax, t_range=t_range)
-        ax.set_title(f"({panel.label}) " + ax.get_title(), loc="left", fontsize=9)
+        ax.set_title(point_title(panel.point))
+        label_panel(ax, panel.label)
         if panel.inset is not None:
             lo, hi = clip_range(panel.inset, opts.t_end)
             ins = ax.inset_axes([0.62, 0.62, 0.35, 0.33])
@@ -159,7 +173,7 @@ def build_fig4(fig_spec: Figure, opts: Options):
             ins.tick_params(labelsize=6)
             ins.set_xlabel("")
             ins.set_ylabel("")
-        ax3 = fig.add_subplot(n, 2, 2 * i + 2, projection="3d")
+        ax3 = fig.add_subplot(gs[i, 1], projection="3d")
         phase_space(ds, ax=ax3, t_range=t_range)
     return fig
 
@@ -198,8 +212,10 @@ def build_fig7(fig_spec: Figure, opts: Options):
     fig = new_figure(11.0, 10.0)
     gs = fig.add_gridspec(3, 2)
     grid = run_map(panels["a"], opts)
-    behavior_map(grid, ax=fig.add_subplot(gs[0, 0]))
-    velocity_map(grid, ax=fig.add_subplot(gs[0, 1]))
+    for k, (draw, lab) in enumerate(((behavior_map, "a"), (velocity_map, "b"))):
+        a = fig.add_subplot(gs[0, k])
+        draw(grid, ax=a)
+        label_panel(a, lab)
     walker = run_map(panels["c"], opts)
     rest = run_map(panels["c0"], opts)
     ax = fig.add_subplot(gs[1, :])
