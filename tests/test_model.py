@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from pilotwave.errors import ParameterError
@@ -83,9 +83,6 @@ def test_lowmemory_ics():
     assert e.value.name == "r"
 
 
-@pytest.mark.xfail(raises=ValueError, strict=True,
-                   reason="lowmemory.free_walker_speed calls brentq with rtol=4e-16, below "
-                          "scipy's minimum 4*eps (8.9e-16): the low-memory walker IC raises")
 def test_lowmemory_walker_ic():
     p = Params(2.0, 5.0, 0.5, 2.0)
     # walker: the positive root of v = (r/e) sin v (the free low-memory walker)
@@ -265,7 +262,9 @@ def test_random_input_gives_a_result_or_parameter_error(sigma, r, A, B, kind, x0
         tr = trajectory(params, ic, model=model, t_end=1.0, dt_out=0.25, preset=FUZZ_SETTINGS)
     except ParameterError as e:
         assert e.name and e.name in str(e)
+        event(f"ParameterError {e.name}")
         return
+    event(f"integrated, status {int(tr.feature('status'))}")
     # a valid result: finite start, samples on the grid, a status code from the layout
     status = int(tr.feature("status"))
     assert status in (L.STATUS_OK, L.STATUS_NONFINITE, L.STATUS_UNDERFLOW, L.STATUS_MAX_STEPS)
@@ -295,9 +294,21 @@ def test_random_solver_options_give_a_result_or_parameter_error(t_end, dt_out, p
     except ParameterError as e:
         assert e.name in str(e)
         return
+    if t_end < 1e-300:
+        # a denormal t_end: the step cap t_end/10 rounds to 0, reported as a step underflow
+        assert int(tr.feature("status")) in (L.STATUS_OK, L.STATUS_UNDERFLOW)
+        return
     assert int(tr.feature("status")) == L.STATUS_OK
     assert tr.feature("t_final") == t_end
     assert np.all(np.isfinite(tr.final_state))
+
+
+def test_huge_X0_is_rejected():
+    """X0**2 overflows for |X0| > 1.3e154: a ParameterError, not an infinite Z0."""
+    with pytest.raises(ParameterError) as e:
+        trajectory(Params(1.0, 0.0, 0.0, 1.0),
+                   InitialCondition("custom", X0=1.3407807929942597e154), t_end=1.0)
+    assert e.value.name == "X0"
 
 
 def test_huge_t_end_without_samples_stops_on_the_step_budget():

@@ -1,22 +1,12 @@
-"""Many trajectories at once: the same kernel in a numba ``prange`` loop, features only."""
+"""Many trajectories at once: the same kernel in a numba ``prange`` loop, features only.
+
+The parallel loop itself, ``dopri5.integrate_batch_kernel``, is compiled in dopri5.py so that
+numba's cache is invalidated together with the integration code it inlines.
+"""
 
 from __future__ import annotations
 
-import numba as nb
-import numpy as np
-
-from .dopri5 import dim_token, integrate_kernel, stabilise_cache_identity
-
-
-@nb.njit(cache=True, parallel=True, error_model="numpy")
-def integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
-                           max_steps, with_lyapunov, FEATS, RINGS, dim):
-    """``integrate_batch`` with the compile-time dimension token ``dim`` (see dopri5)."""
-    n = Y.shape[1]
-    for j in nb.prange(Y.shape[0]):
-        samples = np.empty((0, n))
-        integrate_kernel(rhs, jvp, Y[j], P[j], t_end, t_window, rtol, atol, H_MAX[j], dt_out,
-                         max_steps, with_lyapunov, samples, FEATS[j], RINGS[j], dim)
+from .dopri5 import dim_token, integrate_batch_kernel, stabilise_cache_identity
 
 
 def integrate_batch(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
@@ -33,3 +23,6 @@ def integrate_batch(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
     stabilise_cache_identity(jvp)
     integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
                            max_steps, with_lyapunov, FEATS, RINGS, dim_token(Y.shape[1]))
+
+
+__all__ = ["integrate_batch", "integrate_batch_kernel"]

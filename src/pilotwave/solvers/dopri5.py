@@ -19,24 +19,30 @@ solver), implemented after Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4
 
 ``rhs(y, p, out)`` and ``jvp(y, p, v, out)`` are numba functions passed in, so every model uses
 this same code; ``rhs`` always sees an array of exactly the state's length (the tangent vector
-has arrays of its own). Nothing here raises (numba's ``error_model="numpy"``: a division by zero gives inf/NaN, as in
-IEEE arithmetic, instead of an exception): failures are reported through the STATUS feature
-(a non-finite state, or a step-size underflow, ends that trajectory only).
+has arrays of its own). Nothing here raises (numba's ``error_model="numpy"``: a division by
+zero gives inf/NaN, as in IEEE arithmetic, instead of an exception): failures are reported
+through the STATUS feature (a non-finite state, or a step-size underflow, ends that trajectory
+only). ``integrate`` and ``batch.integrate_batch`` are the Python entry points; numba code may
+call ``integrate_kernel`` directly, with ``dim_token(n)`` as the last argument.
 
 Speed (benchmarks/RESULTS.md has the numbers and commands). The state dimension is a
 compile-time constant: ``integrate_kernel`` takes a tuple of ``n`` zeros (``dim_token``) whose
 length numba knows at compile time, so LLVM unrolls every loop over the state; the tangent
 vector has its own arrays, so no array views are made per stage; the step controller uses one
-log and one exp instead of two ``pow``; the search for interior extrema of X is skipped when a
-bound proves the slope polynomial has no root in the step. Arithmetic is IEEE (no fastmath).
+log and one exp instead of a sqrt and two ``pow``; the search for interior extrema of X is
+skipped when a bound proves the slope polynomial has no root in the step. Arithmetic is IEEE
+(no fastmath).
 
-Caching. Numba's on-disk cache keys a compiled function by its argument types, and the type of
-a jitted function passed as an argument (``rhs``, ``jvp``) contains a per-process random
-identity, so without help every new process recompiles the kernel (~10-20 s) and the cache
-grows by one entry per process. ``integrate`` and ``solvers.batch.integrate_batch`` first give
-``rhs`` and ``jvp`` a deterministic identity (``stabilise_cache_identity``: module, name, the
-source file's mtime and size, a hash of the bytecode), after which the cache hits. Like numba's
-own cache, it does not notice edits to functions that ``rhs`` calls in other files.
+Caching. Numba's on-disk cache only watches the source file of the cached function, which is
+why the parallel batch loop is compiled here too (``integrate_batch_kernel``); it does not see
+edits to ``layout.py``'s constants either (clear ``__pycache__`` after changing them). It keys
+a compiled function by its argument types, and the type of a jitted function passed as an
+argument (``rhs``, ``jvp``) contains a per-process random identity, so without help every new
+process recompiles the kernel (~10-20 s) and the cache grows by one entry per process.
+``integrate`` and ``batch.integrate_batch`` first give ``rhs`` and ``jvp`` a deterministic
+identity (``stabilise_cache_identity``: module, name, the source file's mtime and size, a hash
+of the bytecode), after which the cache hits. Like numba's own cache, it does not notice edits
+to functions that ``rhs`` calls in other files.
 """
 
 from __future__ import annotations
@@ -75,7 +81,7 @@ FAC_MIN = 0.2     # largest step decrease per step
 FAC_MAX = 10.0    # largest step increase per step
 BETA = 0.04       # Lund stabilisation of the controller (Hairer's default)
 EXPO1 = 0.2 - BETA * 0.75
-LOG_FACOLD_MIN = math.log(1e-4)
+LOG_FACOLD_MIN = math.log(1e-4)   # Hairer's facold >= 1e-4, in logarithms
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -119,7 +125,8 @@ def slope_may_vanish(r, i):
 
 @nb.njit(cache=True, error_model="numpy")
 def slope_root(r, lo, hi, i):
-    """Root of the slope of component ``i`` in [lo, hi] (a sign change is given): safeguarded Newton."""
+    """Root of the slope of component ``i`` in [lo, hi] (given a sign change there):
+    safeguarded Newton."""
     flo = dense_slope(r, lo, i)
     th = 0.5 * (lo + hi)
     for _ in range(60):
@@ -284,7 +291,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             break
         last = False
         if t + h >= t_end:
-            h = t_end - t
+            h = (t_end - t) + tcomp     # the time still to go (t - tcomp is the exact sum)
             last = True
 
         # ---- the seven stages (the 7th is the FSAL derivative at the new point)
@@ -338,17 +345,17 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             jvp(ynew, p, vnew, v7)
 
         # ---- error estimate on the physical state
-        err = 0.0
+        esum = 0.0
         for i in range(n):
             sk = atol + rtol * max(abs(z[i]), abs(ynew[i]))
             e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
                      + E7 * k7[i])
-            # 0 * ynew is +-0 for a finite state and NaN otherwise: err stays bitwise the same
+            # 0 * ynew is +-0 for a finite state and NaN otherwise: esum stays bitwise the same
             # unless the new state is not finite
-            err += (e / sk) ** 2 + 0.0 * ynew[i]
-        err = math.sqrt(err / n)
+            esum += (e / sk) ** 2 + 0.0 * ynew[i]
+        err2 = esum / n         # the squared RMS error norm (Hairer's err**2)
 
-        if not math.isfinite(err):
+        if not math.isfinite(err2):
             # non-finite state in a stage: shrink hard and retry; if that ends in a step-size
             # underflow the trajectory is reported as non-finite
             rejected += 1
@@ -358,10 +365,11 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             continue
         last_nonfinite = False
 
-        # Hairer's controller, fac = err^EXPO1 / facold^BETA, as one exp of logarithms
-        # (one log and one exp per step instead of two pow: -25 ns, same value to round-off)
-        lerr = math.log(err)
-        if err > 1.0:
+        # Hairer's controller, fac = err^EXPO1 / facold^BETA, as one exp of logarithms: one
+        # log and one exp per step instead of a sqrt and two pow (-30 ns; the same values to
+        # round-off)
+        lerr = 0.5 * math.log(err2)
+        if err2 > 1.0:
             rejected += 1
             last_rejected = True
             h = h / min(1.0 / FAC_MIN, math.exp(EXPO1 * lerr) / SAFETY)
@@ -400,16 +408,19 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
                 th = 0.0
             if th > 1.0:
                 th = 1.0
-            v = dense_value(rc, th, 1)
             if n_out > 0:
                 for i in range(n):
                     samples[i_out, i] = dense_value(rc, th, i)
+                v = samples[i_out, 1]
+                xs = samples[i_out, 0]
+            else:
+                v = dense_value(rc, th, 1)
+                xs = dense_value(rc, th, 0)
             sum_run += v
             cnt_run += 1
             if ts >= t_window:
                 sum_win += v
                 cnt_win += 1
-                xs = dense_value(rc, th, 0)
                 xmin = min(xmin, xs)
                 xmax = max(xmax, xs)
             i_out += 1
@@ -481,9 +492,10 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
                     # log growth over the step, counted for the part inside the window
                     lyap_sum += math.log(nrm) * (span / h)
                     lyap_time += span
+                inv = 1.0 / nrm
                 for i in range(n):
-                    zv[i] /= nrm
-                    v1[i] /= nrm
+                    zv[i] *= inv
+                    v1[i] *= inv
         t = t_new
         if last:
             done = True
@@ -517,6 +529,22 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     if with_lyapunov and tangent_ok and lyap_time > 0.0:
         feats[L.LYAPUNOV] = lyap_sum / lyap_time
     return status
+
+
+@nb.njit(cache=True, parallel=True, error_model="numpy")
+def integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
+                           max_steps, with_lyapunov, FEATS, RINGS, dim):
+    """``integrate_kernel`` for every row of ``Y`` in a ``prange`` loop (``batch.integrate_batch``).
+
+    It lives in this file, not in batch.py, because numba's cache only watches the source file
+    of the function it caches: compiled in batch.py, an edit here would leave a stale batch
+    kernel (with the old integration code inlined) in the cache.
+    """
+    n = Y.shape[1]
+    for j in nb.prange(Y.shape[0]):
+        samples = np.empty((0, n))
+        integrate_kernel(rhs, jvp, Y[j], P[j], t_end, t_window, rtol, atol, H_MAX[j], dt_out,
+                         max_steps, with_lyapunov, samples, FEATS[j], RINGS[j], dim)
 
 
 # State lengths compiled with a constant dimension (the paper's two models). Every other length

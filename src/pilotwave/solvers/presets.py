@@ -23,8 +23,10 @@ also give the physical departure (within 7 %), while the `paper` preset without 
 38 % early in rate (e.g. t = 127 instead of 175 at (sigma, r, A, B) = (10, 10, 1.05, 9)). At the
 tight tolerances of `default`/`reference` the uncapped controller happens to stay within ~9 %
 too; the cap makes that independent of the tolerance. Factors 2-5 gave similar rates at the
-tight tolerances, so 1 is a margin, not a sharp limit; it costs steps only where the trajectory
-rests (on a moving trajectory at rtol <= 1e-6 the accuracy-limited step is already below 1/rho).
+tight tolerances, so 1 is a margin, not a sharp limit; it costs steps mainly where the
+trajectory rests: over t = 2000 on moving trajectories (custom x0 = 0.3, X0 = 1 at (10, 10),
+(20, 15), (4.5, 19.5) with A, B = 1, 5) it adds 0.3-3 % steps at `default` and none at
+`reference`, whose accuracy-limited step is already below 1/rho.
 """
 
 from __future__ import annotations
@@ -86,11 +88,23 @@ def resolve_settings(preset: str = "default", rtol: float | None = None, atol: f
 
 
 def spectral_radius(model, params, states) -> float:
-    """Largest |eigenvalue| of the model's Jacobian over the given states."""
+    """Largest |eigenvalue| of the model's Jacobian over the given states.
+
+    A state or Jacobian that is not finite (e.g. a custom IC whose X0**2 overflows) is
+    skipped, and an overflowing spectrum counts as inf: the cap is then 0 and the kernel
+    reports a step-size underflow instead of this function raising.
+    """
     rho = 0.0
     for y in states:
+        if not np.all(np.isfinite(y)):
+            continue
         J = model.jacobian(params, y)
-        rho = max(rho, float(np.max(np.abs(np.linalg.eigvals(J)))))
+        if not np.all(np.isfinite(J)):
+            rho = math.inf
+            continue
+        with np.errstate(over="ignore", invalid="ignore"):
+            r = float(np.max(np.abs(np.linalg.eigvals(J))))
+        rho = max(rho, r if math.isfinite(r) else math.inf)
     return rho
 
 
