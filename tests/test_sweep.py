@@ -128,7 +128,7 @@ BAD_VARY = [
     ("A=0:1:x", "must be an integer >= 1"), ("A=zero:1:3", "START = 'zero' is not a number"),
     ("A=0:one:3", "STOP = 'one' is not a number"), ("A=nan:1:3", "finite"),
     ("A=0:inf:3", "finite"), ("A=1,,2", "value 2 is empty"), ("A=1,b", "'b' is not a number"),
-    ("A=1,inf", "finite"), ("A=", "no values"),
+    ("A=1,inf", "finite"), ("A=", "no values"), ("B=0:1:2", "B is swept more than once"),
 ]
 
 
@@ -265,6 +265,21 @@ def test_one_and_three_dimensional_sweeps():
     assert np.isnan(ds.lyapunov.values).all()
 
 
+def test_fast_region_write_is_byte_identical_to_xarray_region_write(tmp_path, reference):
+    from pilotwave.sweep.executors import compute_chunk
+    from pilotwave.sweep.store import ZarrStore
+
+    spec = grid_spec()
+    fast = ZarrStore.open(tmp_path / "fast.zarr", spec, CHUNK, CHUNK)
+    slow = ZarrStore.open(tmp_path / "xarray.zarr", spec, CHUNK, CHUNK)
+    for chunk in fast.plan:
+        arrays = compute_chunk(spec.points(chunk.region), spec.config)
+        fast.write(chunk, arrays)
+        slow.write_with_xarray(chunk, arrays)
+    assert_same_store(tmp_path / "fast.zarr", tmp_path / "xarray.zarr")
+    assert_same_store(tmp_path / "fast.zarr", reference)
+
+
 def test_store_attributes_and_layout_complete(reference):
     ds = open_store(reference)
     spec = grid_spec()
@@ -323,6 +338,27 @@ def test_cli_json_summary_and_rerun(tmp_path, capsys, reference):
     shutil.copytree(reference, copy)
     rc, out, _ = cli(["sweep", *GRID, "--store", copy, "--json"], capsys)
     assert rc == 0 and json.loads(out)["computed"] == 0
+
+
+def test_cli_fixed_values_and_custom_initial_condition(tmp_path, capsys):
+    """Fixed --A/--B (case-sensitive option names), --ic custom with --x0 fixed and X0 swept."""
+    store = tmp_path / "basin.zarr"
+    rc, out, err = cli(["sweep", "--vary", "X0=-3:3:5", "--ic", "custom", "--x0", "0.5",
+                        "--A", "1", "--B", "5", "--sigma", "10", "--r", "10", "--t-end", "100",
+                        "--no-lyapunov", "--preset", "paper", "--store", store, "--json"], capsys)
+    assert rc == 0, err
+    ds = open_store(store)
+    assert ds.attrs["A"] == 1.0 and ds.attrs["B"] == 5.0 and ds.attrs["x0"] == 0.5
+    assert ds.attrs["swept"] == "X0" and ds.attrs["solver_preset"] == "paper"
+    assert ds.attrs["lyapunov_computed"] == 0
+    cfg = RunConfig(ic="custom", t_end=100.0, lyapunov=False,
+                    settings=make_spec(["A=1"], sigma=1, r=1, B=1, preset="paper").config.settings)
+    n = 5
+    want = evaluate_points({"X0": np.linspace(-3, 3, n), "x0": np.full(n, 0.5), "A": np.ones(n),
+                            "B": np.full(n, 5.0), "sigma": np.full(n, 10.0),
+                            "r": np.full(n, 10.0)}, cfg)
+    for name in ("behavior", "mean_velocity", "x_min", "maxima_X"):
+        assert ds[name].values.tobytes() == want[name].astype(stored_dtype(name)).tobytes(), name
 
 
 def test_text_summary_and_silent_progress_off_terminal(tmp_path, capsys):
@@ -472,33 +508,49 @@ def test_a_dying_worker_costs_only_its_chunk(tmp_path, reference, monkeypatch):
 # -- memory ------------------------------------------------------------------------------------
 
 MEMORY_SCRIPT = textwrap.dedent("""
-    import json, sys, tracemalloc
+    import json, os, sys, tracemalloc
     from pilotwave.sweep import make_spec, run_sweep_report
+
     def spec(n):
         return make_spec([f"A=0:1:{n}", f"B=1:2:{n}"], sigma=10, r=10, t_end=1.0, dt_out=0.1,
                          lyapunov=False)
+
+    def status(key):
+        with open("/proc/self/status") as f:
+            return next(int(l.split()[1]) * 1024 for l in f if l.startswith(key + ":"))
+
+    # Linux: peak RSS (VmHWM) can be reset through clear_refs; elsewhere tracemalloc (slower)
+    use_rss = os.access("/proc/self/clear_refs", os.W_OK)
     d = sys.argv[1]
-    run_sweep_report(spec(4), d + "/warm.zarr", chunk_size=400, progress=False)  # compile
-    tracemalloc.start()
-    peaks = {}
+    for n in (4, 20):  # compile and warm every code path first
+        run_sweep_report(spec(n), f"{d}/warm{n}.zarr", chunk_size=400, progress=False)
+    if not use_rss:
+        tracemalloc.start()
+    growth = {}
     for n in (20, 200):
-        tracemalloc.reset_peak()
-        base = tracemalloc.get_traced_memory()[0]
+        if use_rss:
+            with open("/proc/self/clear_refs", "w") as f:
+                f.write("5")
+            base = status("VmRSS")
+        else:
+            tracemalloc.reset_peak()
+            base = tracemalloc.get_traced_memory()[0]
         rep = run_sweep_report(spec(n), f"{d}/m{n}.zarr", chunk_size=400, progress=False)
-        peaks[n] = tracemalloc.get_traced_memory()[1] - base
-        assert rep.computed == n * n
+        growth[n] = (status("VmHWM") if use_rss else tracemalloc.get_traced_memory()[1]) - base
+        assert rep.computed == n * n and rep.chunks == (1 if n == 20 else 100)
         del rep
-    print(json.dumps(peaks))
+    print(json.dumps({"growth": growth, "method": "VmHWM" if use_rss else "tracemalloc"}))
 """)
 
 
 def test_memory_is_bounded_by_the_chunk_not_the_grid(tmp_path):
-    """A 200 x 200 sweep (100 chunks of 400) peaks at about the memory of a 20 x 20 one (one
-    chunk of 400). Holding the grid's results would take 40,000 x 40 values x 8 B = 13 MB."""
+    """A 200 x 200 sweep (100 chunks of 400 points) grows the peak memory about as much as a
+    20 x 20 one (1 chunk of 400). Holding the grid's results alone would take 13 MB."""
     p = subprocess.run([sys.executable, "-c", MEMORY_SCRIPT, str(tmp_path)], capture_output=True,
                        text=True, timeout=600)
     assert p.returncode == 0, p.stderr
-    peaks = {int(k): v for k, v in json.loads(p.stdout).items()}
+    res = json.loads(p.stdout)
+    growth = {int(k): v for k, v in res["growth"].items()}
     grid_bytes = 200 * 200 * (len(STORED) - 1 + 16) * 8
-    assert peaks[200] < peaks[20] + 2_000_000, peaks
-    assert peaks[200] < grid_bytes / 2, peaks
+    assert growth[200] < growth[20] + 4_000_000, res
+    assert growth[200] < grid_bytes / 2, res

@@ -1,7 +1,9 @@
 """Executors: where chunks are computed. Both yield results; the caller (one writer) stores them.
 
 ``local`` (default)
-    one chunk at a time in this process, through the batch kernel with all numba threads.
+    in this process, through the batch kernel with all numba threads: one chunk per kernel call
+    (or a few consecutive ones on machines with many cores, so every call has at least 64
+    trajectories per thread); results are written chunk by chunk.
 ``local:N``
     a dask ``LocalCluster`` of N worker processes with one thread each (numba limited to one
     thread per worker: ``NUMBA_NUM_THREADS=1``), started and stopped by the sweep.
@@ -36,7 +38,6 @@ import contextlib
 import logging
 import os
 import re
-import socket
 import threading
 import time
 import uuid
@@ -46,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import __version__
 from ..analysis import RunConfig, evaluate_points
 from ..errors import ParameterError
 from . import hooks
@@ -54,6 +56,7 @@ from .spec import SweepSpec
 from .store import STORED, stored_dtype
 
 DEFAULT_RETRIES = 3
+POINTS_PER_THREAD = 64   # local executor: least trajectories per numba thread in one kernel call
 WORKER_THREADS_ENV = "PILOTWAVE_NUMBA_THREADS"
 
 
@@ -130,12 +133,34 @@ class LocalExecutor:
         warm_up(spec.config, first_point(spec))
 
     def map(self, chunks: Iterable[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
+        """Consecutive chunks are computed together in one kernel call until the batch has
+        ``POINTS_PER_THREAD`` trajectories per thread, so that the idle tail at the end of a
+        kernel call (threads waiting for the last trajectories) stays a small fraction on many
+        cores; results are then yielded (and written) chunk by chunk. Memory: one batch."""
+        target = POINTS_PER_THREAD * self.threads
+        batch: list[Chunk] = []
         for chunk in chunks:
-            points = spec.points(chunk.region)
-            hooks.before_chunk(chunk.index, in_worker=False)
-            t0 = time.perf_counter()
-            arrays = compute_chunk(points, spec.config)
-            yield ChunkResult(chunk, arrays, time.perf_counter() - t0)
+            batch.append(chunk)
+            if sum(c.size for c in batch) >= target:
+                yield from self._run(batch, spec)
+                batch = []
+        if batch:
+            yield from self._run(batch, spec)
+
+    def _run(self, batch: list[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
+        parts = [spec.points(c.region) for c in batch]
+        points = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        for c in batch:
+            hooks.before_chunk(c.index, in_worker=False)
+        t0 = time.perf_counter()
+        arrays = compute_chunk(points, spec.config)
+        elapsed = time.perf_counter() - t0
+        total = sum(c.size for c in batch)
+        start = 0
+        for c in batch:
+            part = {k: v[start:start + c.size] for k, v in arrays.items()}
+            start += c.size
+            yield ChunkResult(c, part, elapsed * c.size / total)
 
     def close(self) -> None:
         pass
@@ -197,7 +222,10 @@ class DaskExecutor:
                    for i, w in enumerate(self.client.scheduler_info()["workers"])]
         wait(futures)
         for f in futures:
-            f.result()
+            version = f.result()
+            if version != __version__:
+                raise ParameterError("scheduler", self.name, f"a worker runs pilotwave {version}, "
+                                     f"this process {__version__}: results would not match")
 
     def map(self, chunks: Iterable[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
         from distributed import as_completed
@@ -274,7 +302,7 @@ def _worker_warm_up(config: RunConfig, points: dict[str, np.ndarray]) -> str:
     with _kernel_guard():
         warm_up(config, points)
     _WARM.add(config.model)
-    return socket.gethostname()
+    return __version__
 
 
 def _worker_task(points: dict[str, np.ndarray], config: RunConfig,

@@ -16,8 +16,9 @@ The Zarr chunks of every variable are the plan's chunks (``plan.py``), so a chun
 one object per variable. Points not yet computed read as NaN (floats) or -1 (integers).
 
 Writes: the store is created once from a lazy (dask) template with ``to_zarr(compute=False)``,
-which writes metadata and coordinates only; each chunk is then written with
-``to_zarr(region=...)`` and only afterwards its ``chunk_done`` flag. Zarr's local store writes
+which writes metadata and coordinates only; each chunk is then written into its region (the
+bytes of ``to_zarr(region=...)``, see ``ZarrStore.write``) and only afterwards its
+``chunk_done`` flag. Zarr's local store writes
 every object atomically (temporary file + rename), so a killed writer leaves complete objects
 plus, at worst, stray ``*.partial`` files, which a resume deletes. Metadata, including
 ``created``, is written once at creation and never again: a resumed store is byte-for-byte the
@@ -26,6 +27,7 @@ store an uninterrupted run of the same command would have written at the same cr
 
 from __future__ import annotations
 
+import asyncio
 import datetime as _dt
 import json
 import math
@@ -44,7 +46,7 @@ from ..analysis.evaluate import N_MAXIMA_STORED
 from ..errors import ParameterError
 from ..model import get_model
 from .plan import Chunk, ChunkPlan
-from .spec import LONG_NAMES, SPEC_FORMAT, SweepSpec, canonical_json, x0_rule
+from .spec import LONG_NAMES, SPEC_FORMAT, SweepSpec, x0_rule
 
 STORE_FORMAT = "pilotwave.sweep-store/1"
 MAXIMUM_DIM = "maximum"
@@ -88,19 +90,30 @@ def variable_attrs(name: str) -> dict[str, Any]:
     return attrs
 
 
+_IC_RULES = {
+    "full": {"stationary": "(pi/B, 0, 0, 0)", "walker": "(pi/B, sqrt(r-1), sqrt(r-1), r-1)",
+             "custom": "(x0, X0, X0, X0**2)"},
+    "lowmemory": {"stationary": "(pi/B, 0)", "walker": "(pi/B, v*), v* = (r/e) sin v*",
+                  "custom": "(x0, X0)"},
+}
+_GENERIC_RULES = {"stationary": "x = pi/B, every other component 0",
+                  "walker": "the model's free steady walker at x = pi/B",
+                  "custom": "x = x0, X = X0, the other components by the model's custom rule"}
+
+
 def ic_rule(spec: SweepSpec) -> str:
+    """The initial-condition rule in words, e.g. ``stationary: (x, X, Y, Z) = (pi/B, 0, 0, 0)``."""
     model = get_model(spec.config.model)
-    state = "(" + ", ".join(model.variables) + ")"
+    ic = spec.config.ic
     x0 = {"pi/B": "pi/B per point", "swept": "swept", "fixed": "fixed"}[x0_rule(spec)]
-    if spec.config.ic == "stationary":
-        rule = "(pi/B, 0, 0, 0)" if model.dim == 4 else "(pi/B, 0)"
-    elif spec.config.ic == "walker":
-        rule = ("(pi/B, sqrt(r-1), sqrt(r-1), r-1)" if model.dim == 4
-                else "(pi/B, v*) with v* = (r/e) sin v*")
+    if ic == "walker":
         x0 = "pi/B per point"
+    if model.name in _IC_RULES:
+        text = "(" + ", ".join(model.variables) + ") = " + _IC_RULES[model.name][ic]
     else:
-        rule = "(x0, X0, X0, X0**2)" if model.dim == 4 else "(x0, X0)"
-    return f"{spec.config.ic}: {state} = {rule}, x0 {x0}"
+        text = _GENERIC_RULES[ic]
+    extra = f", X offset {spec.config.perturbation!r}" if spec.config.perturbation else ""
+    return f"{ic}: {text}, x0 {x0}{extra}"
 
 
 def root_attrs(spec: SweepSpec, plan: ChunkPlan, chunk_size: int, created: str) -> dict[str, Any]:
@@ -216,6 +229,10 @@ class ZarrStore:
         self.spec, self.plan, self.attrs, self.resumed = spec, plan, attrs, resumed
         self._group = zarr.open_group(str(self.path), mode="r+", zarr_format=3)
         self._done = self._group[DONE_VAR]
+        self._arrays = {n: self._group[n] for n in STORED}
+        self._async = ({n: a._async_array for n, a in self._arrays.items()}
+                       if _sync is not None and all(hasattr(a, "_async_array")
+                                                    for a in self._arrays.values()) else None)
         self._dims = {n: dims_of(spec, n) for n in STORED}
 
     # -- opening -------------------------------------------------------------------------
@@ -250,14 +267,29 @@ class ZarrStore:
         return np.asarray(self._done[:]) == 1
 
     def write(self, chunk: Chunk, arrays: dict[str, np.ndarray]) -> None:
-        """Write one chunk's results (a region write through xarray), then its done flag."""
-        data = {}
-        for n in STORED:
-            a = arrays[n]
-            data[n] = (self._dims[n], a.reshape(chunk.shape + a.shape[1:]))
-        region = dict(zip(self.spec.dims, chunk.region))
-        xr.Dataset(data).to_zarr(str(self.path), region=region, mode="r+", zarr_format=3,
-                                 consolidated=False)
+        """Write one chunk's results, then its done flag.
+
+        The region goes straight into the Zarr arrays that xarray created, all variables
+        concurrently. Every variable's xarray encoding is the identity (no scale, offset or
+        dtype change; the float fill value is NaN), so the objects written are byte for byte
+        those of ``write_with_xarray`` (``to_zarr(region=...)``; tests/test_sweep.py checks
+        this), at a quarter of the cost: 26 region writes through xarray take ~60-100 ms per
+        chunk, which was most of the store overhead of a 64 x 64 sweep at the paper preset.
+        """
+        data = {n: arrays[n].reshape(chunk.shape + arrays[n].shape[1:]) for n in STORED}
+        if self._async is not None:
+            _sync(_write_all(self._async, chunk.region, data))
+        else:  # pragma: no cover - another zarr: the public API, one variable at a time
+            for n in STORED:
+                self._arrays[n][chunk.region] = data[n]
+        self._done[chunk.index] = 1
+
+    def write_with_xarray(self, chunk: Chunk, arrays: dict[str, np.ndarray]) -> None:
+        """``write`` as an xarray region write (the reference the fast path is checked against)."""
+        data = {n: (self._dims[n], arrays[n].reshape(chunk.shape + arrays[n].shape[1:]))
+                for n in STORED}
+        xr.Dataset(data).to_zarr(str(self.path), region=dict(zip(self.spec.dims, chunk.region)),
+                                 mode="r+", zarr_format=3, consolidated=False)
         self._done[chunk.index] = 1
 
     def dataset(self) -> xr.Dataset:
@@ -271,6 +303,17 @@ class ZarrStore:
         for i in range(0, beh.shape[0], rows):
             total += bincount(beh[i:i + rows])
         return total
+
+
+try:  # zarr's own event-loop runner (zarr >= 3.0)
+    from zarr.core.sync import sync as _sync
+except ImportError:  # pragma: no cover
+    _sync = None
+
+
+async def _write_all(arrays: dict[str, Any], region: tuple[slice, ...],
+                     data: dict[str, np.ndarray]) -> None:
+    await asyncio.gather(*(arrays[n].setitem(region, data[n]) for n in data))
 
 
 def open_store(path: str | os.PathLike) -> xr.Dataset:
@@ -457,11 +500,6 @@ def remove_partials(path: Path) -> int:
                 os.unlink(os.path.join(root, f))
                 n += 1
     return n
-
-
-def canonical_of(attrs: dict[str, Any]) -> str:
-    """The canonical spec JSON held by a store's attributes."""
-    return canonical_json(json.loads(attrs["spec"]))
 
 
 __all__ = ["CREATED_ATTR", "DONE_VAR", "MAXIMA_VAR", "MemoryStore", "STORED", "SPEC_FORMAT",
