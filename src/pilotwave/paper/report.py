@@ -163,9 +163,11 @@ def section_bragg(lines: list[str], opts, run_map) -> None:
                      f"back-and-forth (zero mean velocity) at B in "
                      f"{_ranges(bf, B)}; classes {_fmt_fr(_fractions(beh))}.")
     b_dip, b_peak = dip_and_peak(walker, rest)
-    lines.append(f"- Fig. 7(d): first dip of the walker curve among runaway walkers at B = "
-                 f"{b_dip}; Fig. 7(e): first small peak of the rest curve among runaway walkers "
-                 f"at B = {b_peak}.")
+    fmt = lambda b: "none on this grid" if b is None else f"{b:.3f}"  # noqa: E731
+    lines.append(f"- Fig. 7(d): the deepest dip of the walker curve among runaway walkers is at "
+                 f"B = {fmt(b_dip)} (the paper: a smaller second dip near B = 3, a change in the "
+                 f"oscillations of the runaway walker); Fig. 7(e): the first small peak of the "
+                 f"rest curve among runaway walkers is at B = {fmt(b_peak)}.")
     lines += ["", "The paper's |<X>| is the mean of X over the velocity series of the whole run; "
               "pilotwave reports it as `sample_mean_velocity_run` (uniform samples, dt = 0.1) and "
               "the exact time mean over the window as `mean_velocity`. They differ by the "

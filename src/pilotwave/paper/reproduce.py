@@ -100,10 +100,14 @@ def _grid_figure(n: int, columns: int, width: float = 4.2, height: float = 3.4):
 
 
 def label_panel(ax, label: str) -> None:
-    """Put "(label) <title>" at the left, replacing the centred title the plot drew."""
-    title = ax.get_title() or ax.get_title(loc="left")
-    ax.set_title("")
-    ax.set_title(f"({label}) {title}".rstrip(), loc="left", fontsize=9)
+    """Prefix the title the plot drew with "(label)"; a centred title moves to the left, a
+    right-hand one (placed there to clear a legend above the axes) stays right."""
+    texts = {loc: ax.get_title(loc=loc) for loc in ("center", "left", "right")}
+    loc = "right" if texts["right"] else "left"
+    title = texts["right"] or texts["center"] or texts["left"]
+    for where in texts:
+        ax.set_title("", loc=where)
+    ax.set_title(f"({label}) {title}".rstrip(), loc=loc, fontsize=9)
 
 
 def point_title(point: tuple[float, float, float, float]) -> str:
@@ -184,22 +188,36 @@ def _curve(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return B, v, ds["behavior"].values
 
 
-def dip_and_peak(walker: xr.Dataset, rest: xr.Dataset) -> tuple[float | None, float | None]:
-    """Fig. 7(d, e): B at the first dip of the walker curve among runaway walkers, and at the
-    first small peak of the rest curve among runaway walkers (None when there is none)."""
+def dip_and_peak(walker: xr.Dataset, rest: xr.Dataset,
+                 prominence: float = 0.05) -> tuple[float | None, float | None]:
+    """Fig. 7(d, e): B at the deepest dip of the walker curve among runaway walkers, and at
+    the first small peak of the rest curve among runaway walkers (None when there is none).
+
+    Extrema are found on each run of consecutive runaway points with ``scipy.signal.find_peaks``
+    and must stand out by ``prominence`` (in units of sqrt(r-1)) from the curve around them."""
+    from scipy.signal import find_peaks
+
     from ..analysis import Behavior
 
-    def extrema(ds: xr.Dataset, sign: float) -> list[int]:
+    def extrema(ds: xr.Dataset, sign: float) -> list[tuple[float, float]]:
         B, v, beh = _curve(ds)
         run = beh == Behavior.runaway
-        return [i for i in range(1, len(B) - 1)
-                if run[i - 1] and run[i] and run[i + 1]
-                and sign * v[i] > sign * v[i - 1] and sign * v[i] >= sign * v[i + 1]]
+        found = []
+        start = 0
+        for stop in range(1, len(B) + 1):
+            if stop == len(B) or run[stop] != run[start]:
+                if run[start] and stop - start >= 3:
+                    seg = sign * v[start:stop]
+                    idx, props = find_peaks(seg, prominence=prominence)
+                    found += [(float(B[start + i]), float(pr))
+                              for i, pr in zip(idx, props["prominences"])]
+                start = stop
+        return found
 
     dips = extrema(walker, -1.0)
     peaks = extrema(rest, +1.0)
-    b_dip = float(walker["B"][dips[0]]) if dips else None
-    b_peak = float(rest["B"][peaks[0]]) if peaks else None
+    b_dip = max(dips, key=lambda d: d[1])[0] if dips else None
+    b_peak = min(peaks)[0] if peaks else None
     return b_dip, b_peak
 
 
