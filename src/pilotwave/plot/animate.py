@@ -70,6 +70,10 @@ def animate(ds: xr.Dataset, out: str | Path, *, frames: int = 200, fps: int = 20
     fill = [ax.fill_between(xs, 0, 0, color=WAVE_COLOR, alpha=0.3, lw=0)]
     title = ax.set_title("")
     ax.axhline(0.0, color="0.7", lw=0.5)
+    ax.text(0.01, 0.97, r"wave field $h(x,t)$", transform=ax.transAxes, color=WAVE_COLOR,
+            va="top", fontsize=9)
+    ax.text(0.01, 0.03, r"potential $U(x)=(A/B)\cos(Bx)$", transform=ax.transAxes,
+            color=POTENTIAL_COLOR, va="bottom", fontsize=9)
 
     def draw(k: int):
         i = idx[k]
