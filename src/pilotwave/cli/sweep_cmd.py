@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 import typer
 
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_T_END, DEFAULT_WINDOW
+from . import options as o
 from .app import app, emit_json
 
 VARY_HELP = ("Swept quantity: NAME=START:STOP:N (linspace; N=1 means START) or NAME=v1,v2,... "
@@ -19,26 +20,18 @@ VARY_HELP = ("Swept quantity: NAME=START:STOP:N (linspace; N=1 means START) or N
 def sweep(
     vary: Annotated[list[str], typer.Option("--vary", help=VARY_HELP)],
     store: Annotated[str, typer.Option("--store", help="Zarr store (directory) to create or resume.")],
-    sigma: Annotated[Optional[float], typer.Option("--sigma", help="Fixed inverse mass sigma (> 0).")] = None,
-    r: Annotated[Optional[float], typer.Option("--r", help="Fixed memory coefficient r (>= 0).")] = None,
-    A: Annotated[Optional[float], typer.Option("--A", help="Fixed potential amplitude A (>= 0).")] = None,
-    B: Annotated[Optional[float], typer.Option("--B", help="Fixed wavelength ratio B (> 0).")] = None,
-    x0: Annotated[Optional[float], typer.Option("--x0", help="Fixed initial position (--ic custom; default pi/B).")] = None,
-    X0: Annotated[Optional[float], typer.Option("--X0", help="Fixed initial velocity (--ic custom).")] = None,
-    model: Annotated[str, typer.Option("--model", help="full | lowmemory")] = "full",
-    ic: Annotated[str, typer.Option("--ic", help="stationary | walker | custom")] = "stationary",
-    perturbation: Annotated[float, typer.Option("--perturbation", help="Offset added to the initial X.")] = 0.0,
-    t_end: Annotated[float, typer.Option("--t-end", help="End time of every trajectory.")] = DEFAULT_T_END,
-    dt_out: Annotated[float, typer.Option("--dt-out", help="Sampling step of the sample means.")] = DEFAULT_DT_OUT,
-    window: Annotated[float, typer.Option("--window", help="Fraction of the run skipped before the analysis window.")] = DEFAULT_WINDOW,
-    preset: Annotated[str, typer.Option("--preset", help="paper | default | reference")] = "default",
-    rtol: Annotated[Optional[float], typer.Option("--rtol", help="Relative tolerance (overrides the preset).")] = None,
-    atol: Annotated[Optional[float], typer.Option("--atol", help="Absolute tolerance (overrides the preset).")] = None,
-    lyapunov: Annotated[bool, typer.Option("--lyapunov/--no-lyapunov", help="Compute the largest Lyapunov exponent.")] = True,
+    sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
+    x0: o.X0pos = None, X0: o.X0vel = None,
+    model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
+    disorder: o.Disorder = None, seed: o.Seed = None,
+    ic: o.IC = "stationary", perturbation: o.Perturbation = 0.0,
+    t_end: o.TEnd = DEFAULT_T_END, dt_out: o.DtOut = DEFAULT_DT_OUT,
+    window: o.Window = DEFAULT_WINDOW, preset: o.Preset = "default",
+    rtol: o.Rtol = None, atol: o.Atol = None, lyapunov: o.Lyapunov = True,
     chunk_size: Annotated[Optional[int], typer.Option("--chunk-size", help="Points per chunk (default 1024; a resumed store keeps its own).")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="local:N (a LocalCluster of N processes) or a dask address tcp://HOST:PORT; default: this machine's cores.")] = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a store that holds another sweep.")] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON summary object on stdout.")] = False,
+    as_json: o.Json = False,
 ) -> None:
     """Classify every point of a grid over 1 to 3 of (A, B, sigma, r, x0, X0) into a Zarr store.
 
@@ -46,6 +39,7 @@ def sweep(
     """
     from ..sweep import SweepInterrupted, make_spec, run_sweep_report
 
+    model = o.model_spec(model, wave, modes, decay, disorder, seed)
     spec = make_spec(vary, sigma=sigma, r=r, A=A, B=B, x0=x0, X0=X0, model=model, ic=ic,
                      perturbation=perturbation, t_end=t_end, window=window, dt_out=dt_out,
                      preset=preset, rtol=rtol, atol=atol, lyapunov=lyapunov)
