@@ -43,8 +43,9 @@ def check_times(t_end: float, dt_out: float | None, window: float) -> tuple[floa
         dt_out = check_range("dt_out", dt_out, gt=0.0)
         if dt_out > t_end:
             raise ParameterError("dt_out", dt_out, f"must be <= t_end = {t_end:g}")
-        if t_end / dt_out > 5e8:
-            raise ParameterError("dt_out", dt_out, "gives more than 5e8 samples")
+        if t_end / dt_out > 5e7:  # 5e7 samples of a 4-D state are 1.6 GB, allocated up front
+            raise ParameterError("dt_out", dt_out, f"gives more than 5e7 samples up to t_end = "
+                                 f"{t_end:g}; use a larger --dt-out")
     window = check_range("window", window, ge=0.0)
     if not window < 1.0:
         raise ParameterError("window", window, "must be in [0, 1): the fraction of the run "

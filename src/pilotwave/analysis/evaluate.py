@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
-from ..model import InitialCondition, Params, get_model
+from ..model import InitialCondition, Model, Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_RING, DEFAULT_T_END, DEFAULT_WINDOW, check_times, run_batch
 from ..solvers import layout as L
 from ..solvers.presets import SolverSettings, max_step_for, resolve_settings
@@ -48,7 +48,7 @@ OUTPUTS: dict[str, str] = {
 class RunConfig:
     """Everything about a run except the swept/fixed physical quantities."""
 
-    model: str = "full"
+    model: str | Model = "full"
     ic: str = "stationary"
     perturbation: float = 0.0
     t_end: float = DEFAULT_T_END
@@ -69,7 +69,7 @@ class RunConfig:
 
     def as_attrs(self) -> dict[str, object]:
         attrs: dict[str, object] = {
-            "model": self.model, "initial_condition": self.ic, "perturbation": self.perturbation,
+            "model": get_model(self.model).name, "initial_condition": self.ic, "perturbation": self.perturbation,
             "t_end": self.t_end, "window_fraction": self.window, "t_window": self.t_window,
             "dt_out": self.dt_out, "lyapunov_computed": int(self.lyapunov),
             "return_tolerance": return_tolerance(self.settings.rtol),
