@@ -167,3 +167,109 @@ def test_ensemble_statistics():
     assert np.ptp(ds.x_range.sel(strength=0.0).values) == 0.0
     with pytest.raises(ParameterError):
         ensemble(lambda S, n: FULL, seeds=[], strengths=[0.0], params=P)
+
+
+# ------------------------------------------------------------ realisations as sweep axes
+DIS = "full+disorder[kind=phase,strength=0.3,seed=0]"
+SEEDS, STRENGTHS = [0, 1, 2], [0.0, 0.6]
+
+
+def test_sweep_over_seed_and_strength_equals_per_point_models():
+    from pilotwave.analysis import RunConfig, evaluate_points
+    from pilotwave.model import get_model
+    from pilotwave.model.disorder import ensemble_summary
+    from pilotwave.sweep import make_spec, run_sweep
+
+    spec = make_spec(["strength=0,0.6", "seed=0:2:3"], sigma=10, r=10, A=1, B=5, ic="walker",
+                     model=DIS, t_end=100.0)
+    ds = run_sweep(spec, progress=False).load()
+    assert ds.seed.dtype == np.float64 and ds.strength.dtype == np.float64
+    assert list(ds.seed.values) == SEEDS and list(ds.strength.values) == STRENGTHS
+    pts = {"sigma": 10.0, "r": 10.0, "A": 1.0, "B": 5.0}
+    clean = evaluate_points(pts, RunConfig(model="full", ic="walker", t_end=100.0))
+    for S in STRENGTHS:
+        for n in SEEDS:
+            cfg = RunConfig(model=f"full+disorder[kind=phase,strength={S},seed={n}]",
+                            ic="walker", t_end=100.0)
+            ref = evaluate_points(pts, cfg)
+            got = ds.sel(strength=S, seed=n)
+            for name in ("behavior", "mean_velocity", "x_range", "steps_accepted"):
+                assert np.array_equal(got[name].values, ref[name][0]), (S, n, name)
+            if S == 0.0:     # strength 0: the clean model bit for bit, whatever the seed
+                for name in ("behavior", "mean_velocity", "x_range", "lyapunov"):
+                    assert np.array_equal(got[name].values, clean[name][0]), (n, name)
+    # different seeds at S > 0 are different realisations
+    assert np.unique(ds.mean_velocity.sel(strength=0.6).values).size == 3
+
+    summ = ensemble_summary(ds)
+    assert summ.bounded_fraction.dims == ("strength",) and summ.bounded_fraction.shape == (2,)
+    f = summ.bounded_fraction.values
+    assert np.all((f >= 0) & (f <= 1))
+    assert np.array_equal(summ.n_realisations.values, [3, 3])
+    assert np.allclose(summ.speed.values,
+                       np.abs(ds.mean_velocity.values).mean(axis=1))
+    # B = 5 from the walker state: runaway walkers, never bounded
+    assert np.all(f == 0.0)
+    # forced bound below every x_range -> 0, above -> 1 (the rule, not the physics)
+    big = ensemble_summary(ds, bound_faraday=1e9)
+    assert np.all(big.bounded_fraction.values == 1.0)
+    with pytest.raises(ParameterError, match="over"):
+        ensemble_summary(ds, over="A")
+
+
+def test_swept_strength_and_seed_override_the_packed_vector():
+    from pilotwave.analysis import RunConfig
+    from pilotwave.analysis.evaluate import prepare
+
+    model, Pk, _, _, _ = prepare({"sigma": 10.0, "r": 10.0, "A": 1.0, "B": 5.0,
+                                  "strength": np.array([0.0, 0.25]), "seed": np.array([4.0, 9.0])},
+                                 RunConfig(model=DIS))
+    off = model.offset
+    assert np.array_equal(Pk[:, off], [0.0, 0.25]) and np.array_equal(Pk[:, off + 1], [4.0, 9.0])
+    assert np.array_equal(Pk[1], model_from_spec(
+        "full+disorder[kind=phase,strength=0.25,seed=9]").pack(P))
+
+
+def test_seed_and_strength_axes_are_refused_without_disorder_or_when_bad(capsys, tmp_path):
+    from pilotwave.cli import main
+    from pilotwave.analysis import RunConfig, evaluate_points
+    from pilotwave.sweep import make_spec
+
+    for vary in ("seed=0:15:16", "strength=0:1:11"):
+        store = tmp_path / "clean.zarr"
+        with pytest.raises(SystemExit) as exc:
+            main(["sweep", "--vary", vary, "--A", "1", "--B", "5", "--sigma", "10", "--r", "10",
+                  "--t-end", "100", "--store", str(store)])
+        out, err = capsys.readouterr()
+        assert exc.value.code == 2 and out == "" and err.count("\n") == 1, err
+        assert "needs a disordered model" in err and vary.split("=")[0] in err
+        assert not store.exists()
+    fixed = dict(sigma=10, r=10, A=1, B=5, model=DIS, t_end=100.0)
+    for vary in ("seed=0:1:3", "seed=0,1.5", "seed=-1,2"):       # 0.5 / 1.5 / -1 are no seeds
+        with pytest.raises(ParameterError, match="seed"):
+            make_spec([vary], **fixed)
+    with pytest.raises(ParameterError, match="strength"):
+        make_spec(["strength=-0.5:1:3"], **fixed)
+    with pytest.raises(ParameterError, match="seed"):
+        evaluate_points({"sigma": 10.0, "r": 10.0, "A": 1.0, "B": 5.0, "seed": 2.5},
+                        RunConfig(model=DIS, t_end=100.0))
+    with pytest.raises(ParameterError, match="must be one of .*seed, strength"):
+        make_spec(["wells=0:1:2"], **fixed)
+
+
+def test_cli_sweep_over_seed(capsys, tmp_path):
+    from pilotwave.cli import main
+    from pilotwave.plot.style import symbol
+    from pilotwave.sweep import open_store
+
+    store = tmp_path / "seeds.zarr"
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", "--disorder", "phase:0.5", "--vary", "seed=0:3:4", "--A", "1", "--B", "5",
+              "--sigma", "10", "--r", "10", "--ic", "walker", "--t-end", "100",
+              "--store", str(store)])
+    capsys.readouterr()
+    assert exc.value.code == 0
+    ds = open_store(store)
+    assert ds.seed.dtype == np.float64 and list(ds.seed.values) == [0, 1, 2, 3]
+    assert "seed" in ds.seed.attrs["long_name"]
+    assert symbol("seed") == r"$\mathrm{seed}$" and symbol("strength") == "$S$"

@@ -15,7 +15,11 @@ from ..solvers.presets import SolverSettings, max_step_for, resolve_settings
 from .classify import Thresholds, classify
 from .periodicity import period_test_batch, return_tolerance, wavelength_of
 
-SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0")
+SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
+# quantities of a disordered model's realisation, swept only with a ``+disorder[...]`` model:
+# they override the strength p[offset] and the seed p[offset + 1] of the packed vector (one
+# compiled rhs serves every realisation), so the model's own strength/seed are defaults.
+DISORDER_SWEEPABLE = ("seed", "strength")
 N_MAXIMA_STORED = 16    # local maxima of X kept per point (bifurcation diagrams)
 
 # Scalar outputs per point, in storage order, with units/meaning for the store's attributes.
@@ -104,23 +108,54 @@ def prepare(points: dict[str, np.ndarray], config: RunConfig):
         raise ParameterError("points", {k: np.shape(v) for k, v in points.items()},
                              "must be numbers or 1-D arrays of one common length") from None
     cols = {k: np.broadcast_to(a, (N,)) for k, a in arrays.items()}
+    swept_disorder = [k for k in DISORDER_SWEEPABLE if k in cols]
+    if swept_disorder:
+        from ..model.disorder import DisorderedModel
+        if not isinstance(model, DisorderedModel):
+            k = swept_disorder[0]
+            raise ParameterError(k, float(cols[k][0]) if N else None,
+                                 "needs a disordered model (--disorder phase:S)")
+    realisations: dict[tuple[float, int], Model] = {}
     P, Y0, H = [], [], []
     for j in range(N):
         params = Params(cols["sigma"][j], cols["r"][j], cols["A"][j], cols["B"][j])
         ic = point_ic(config, cols["x0"][j] if "x0" in cols else None,
                       cols["X0"][j] if "X0" in cols else None)
         y0 = model.initial_state(params, ic)
-        P.append(model.pack(params))
+        p = model.pack(params)
+        point_model = model
+        if swept_disorder:
+            point_model, p = _realisation(model, p, cols, j, realisations)
+        P.append(p)
         Y0.append(y0)
-        H.append(max_step_for(model, params, y0, config.t_end, config.settings))
+        H.append(max_step_for(point_model, params, y0, config.t_end, config.settings))
     return model, np.array(P), np.array(Y0), np.array(H), cols
+
+
+def _realisation(model, p: np.ndarray, cols: dict[str, np.ndarray], j: int,
+                 cache: dict[tuple[float, int], Model]) -> tuple[Model, np.ndarray]:
+    """Point j's swept strength/seed written into its packed vector p, and the model of that
+    realisation (for the step cap, whose Jacobian depends on the potential)."""
+    from ..errors import check_finite
+    from ..model.disorder import check_seed, check_strength, disordered
+
+    S = check_strength(float(cols["strength"][j])) if "strength" in cols else model.strength
+    n = check_seed(check_finite("seed", cols["seed"][j])) if "seed" in cols else model.seed
+    off = int(p[-1])      # DisorderedModel.offset, without packing again
+    p[off] = S
+    p[off + 1] = float(n)
+    key = (S, n)
+    if key not in cache:
+        cache[key] = disordered(model.base, model.kind, S, n, model.wells)
+    return cache[key], p
 
 
 def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig()) -> dict[str, np.ndarray]:
     """Integrate and classify N points; returns named 1-D arrays (plus ``maxima_X`` (N, 16),
     ``final_state`` (N, dim)).
 
-    ``points`` maps names among A, B, sigma, r, x0, X0 to arrays of length N (or scalars).
+    ``points`` maps names among A, B, sigma, r, x0, X0 (and, with a disordered model, seed and
+    strength) to arrays of length N (or scalars).
     """
     model, P, Y0, H, cols = prepare(points, config)
     N = Y0.shape[0]

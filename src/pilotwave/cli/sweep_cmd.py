@@ -12,8 +12,8 @@ from . import options as o
 from .app import app, emit_json
 
 VARY_HELP = ("Swept quantity: NAME=START:STOP:N (linspace; N=1 means START) or NAME=v1,v2,... "
-             "with NAME one of A, B, sigma, r, x0, X0. Give 1 to 3; the first is the slowest "
-             "dimension.")
+             "with NAME one of A, B, sigma, r, x0, X0 (and seed, strength with --disorder). "
+             "Give 1 to 3; the first is the slowest dimension.")
 
 
 @app.command()
@@ -33,12 +33,17 @@ def sweep(
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a store that holds another sweep.")] = False,
     as_json: o.Json = False,
 ) -> None:
-    """Classify every point of a grid over 1 to 3 of (A, B, sigma, r, x0, X0) into a Zarr store.
+    """Classify every point of a grid over 1 to 3 of (A, B, sigma, r, x0, X0, seed, strength).
 
     Rerunning the same command resumes an interrupted sweep (only missing chunks are computed).
     """
     from ..sweep import SweepInterrupted, make_spec, run_sweep_report
 
+    swept = {v.partition("=")[0].strip() for v in vary}
+    if seed is not None and "seed" in swept:
+        from ..errors import ParameterError
+
+        raise ParameterError("seed", seed, "is swept (--vary seed=...); give one of them")
     model = o.model_spec(model, wave, modes, decay, disorder, seed)
     spec = make_spec(vary, sigma=sigma, r=r, A=A, B=B, x0=x0, X0=X0, model=model, ic=ic,
                      perturbation=perturbation, t_end=t_end, window=window, dt_out=dt_out,

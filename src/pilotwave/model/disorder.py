@@ -449,3 +449,57 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
                "elapsed_s": time.perf_counter() - t0},
     )
     return ds
+
+
+def ensemble_summary(ds, over: str = "seed", *, bound_wells: float = 4.0,
+                     bound_faraday: float = 4.0):
+    """Localisation statistics of a sweep over disorder realisations (``--vary seed=...``).
+
+    ``ds``: a sweep Dataset (``run_sweep`` / ``open_store``) with an ``over`` dimension. A point
+    is bounded (localised) when its run ended normally (``status`` 0) and its ``x_range`` on
+    the sweep's window is below L_b = max(bound_wells 2 pi/B, bound_faraday 2 pi) (as in
+    ``ensemble``, which uses the second half of the run instead of the window); B comes from the
+    coordinate if B is swept, else from the ``B`` attribute. Points not computed yet (NaN
+    ``x_range``) are left out of the counts.
+
+    Returns an xarray Dataset over the remaining coordinates with ``bounded_fraction`` (in
+    [0, 1]; NaN where no realisation is computed or B <= 0), ``speed`` (mean over realisations
+    of |mean_velocity|), ``n_realisations`` (computed points per coordinate) and per point
+    ``bounded``, and ``bound_length`` L_b. The MSD exponent needs trajectories, which a sweep
+    store does not keep: use ``ensemble`` for it.
+    """
+    import xarray as xr
+
+    if over not in ds.dims:
+        raise ParameterError("over", over, f"is not a dimension of the sweep "
+                             f"({', '.join(map(str, ds.dims)) or 'none'})")
+    for name in ("x_range", "mean_velocity"):
+        if name not in ds:
+            raise ParameterError("dataset", name, "is missing: not a pilotwave sweep")
+    if "B" in ds.coords:
+        B = ds["B"].astype(np.float64)
+    elif "B" in ds.attrs:
+        B = xr.DataArray(float(ds.attrs["B"]))
+    else:
+        raise ParameterError("B", None, "is neither a coordinate nor an attribute of the sweep")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wl = xr.where(B > 0, 2.0 * math.pi / B.where(B > 0), np.nan)
+    L_b = np.maximum(bound_wells * wl, bound_faraday * 2.0 * math.pi).where(B > 0)
+    x_range = ds["x_range"].astype(np.float64)
+    computed = np.isfinite(x_range)
+    bounded = computed & (x_range < L_b)
+    if "status" in ds:
+        bounded = bounded & (ds["status"] == 0)
+    n = computed.sum(over)
+    frac = (bounded.sum(over) / n.where(n > 0)).where(np.isfinite(L_b))
+    speed = np.abs(ds["mean_velocity"].astype(np.float64)).where(computed).mean(over)
+    out = xr.Dataset(
+        {"bounded_fraction": frac, "speed": speed, "n_realisations": n.astype(np.int64),
+         "bounded": bounded, "bound_length": L_b},
+        attrs={"over": over, "bound_wells": bound_wells, "bound_faraday": bound_faraday,
+               **{k: ds.attrs[k] for k in ("model", "t_end", "t_window") if k in ds.attrs}},
+    )
+    out["bounded_fraction"].attrs["long_name"] = (
+        f"fraction of bounded trajectories over {over} (x_range < bound_length, status 0)")
+    out["speed"].attrs["long_name"] = f"mean over {over} of |mean_velocity|"
+    return out

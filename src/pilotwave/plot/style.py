@@ -25,6 +25,7 @@ DPI = 150
 # axis symbols of the swept / fixed quantities (paper notation)
 SYMBOLS: dict[str, str] = {
     "sigma": r"\sigma", "r": "r", "A": "A", "B": "B", "x0": "x_0", "X0": "X_0",
+    "seed": r"\mathrm{seed}", "strength": "S",
 }
 
 # readable class names for legends (the enum names use underscores)

@@ -40,6 +40,8 @@ LONG_NAMES = {
     "r": "wave-memory force coefficient r",
     "x0": "initial particle position x0",
     "X0": "initial particle velocity X0",
+    "seed": "disorder realisation seed (integer; with a disordered model)",
+    "strength": "disorder strength S (with a disordered model)",
 }
 
 
@@ -323,9 +325,10 @@ def check_points(spec: SweepSpec) -> None:
     """Validate every point of the grid up front, without building the grid.
 
     Every constraint on a point (sigma > 0, r >= 0, A >= 0, B >= 0, B > 0 where pi/B is the
-    initial position, r > 1 (full) or r > e (low-memory) for the walker IC) is a bound on one
-    quantity, so it holds on the whole grid iff it holds at the corners of the box spanned by each
-    axis's minimum and maximum. The corners go through the same ``prepare`` as the integration.
+    initial position, r > 1 (full) or r > e (low-memory) for the walker IC, disorder strength
+    >= 0) is a bound on one quantity, so it holds on the whole grid iff it holds at the corners of
+    the box spanned by each axis's minimum and maximum. The corners go through the same
+    ``prepare`` as the integration. A seed axis is also checked value by value (integers).
     """
     extremes = [sorted({float(a.values.min()), float(a.values.max())}) for a in spec.axes]
     corners = list(itertools.product(*extremes))
@@ -338,3 +341,10 @@ def check_points(spec: SweepSpec) -> None:
     for k, v in spec.fixed.items():
         pts[k] = np.full(len(corners), v)
     prepare(pts, spec.config)
+    # a seed is an integer: not a bound, so every value of a seed axis is checked (prepare has
+    # already refused seed/strength axes on a model without disorder)
+    from ..model.disorder import check_seed
+    for a in spec.axes:
+        if a.name == "seed":
+            for v in a.values:
+                check_seed(float(v))
