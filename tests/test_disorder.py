@@ -176,7 +176,6 @@ SEEDS, STRENGTHS = [0, 1, 2], [0.0, 0.6]
 
 def test_sweep_over_seed_and_strength_equals_per_point_models():
     from pilotwave.analysis import RunConfig, evaluate_points
-    from pilotwave.model import get_model
     from pilotwave.model.disorder import ensemble_summary
     from pilotwave.sweep import make_spec, run_sweep
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -158,7 +158,6 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
     strength) to arrays of length N (or scalars).
     """
     model, P, Y0, H, cols = prepare(points, config)
-    N = Y0.shape[0]
     res = run_batch(model, P, Y0, H, t_end=config.t_end, t_window=config.t_window,
                     settings=config.settings, dt_out=config.dt_out, lyapunov=config.lyapunov,
                     ring_size=DEFAULT_RING)
@@ -220,8 +219,7 @@ def classify_point(params: Params, ic: InitialCondition | str = "stationary",
     from .classify import Behavior, flag_names
 
     ic = ic if isinstance(ic, InitialCondition) else InitialCondition(ic)
-    cfg = RunConfig(**{**{k: getattr(config, k) for k in config.__dataclass_fields__},
-                       "ic": ic.kind, "perturbation": ic.perturbation})
+    cfg = replace(config, ic=ic.kind, perturbation=ic.perturbation)
     pts: dict[str, np.ndarray] = {k: np.array([v]) for k, v in params.as_dict().items()}
     if ic.kind == "custom":
         if ic.x0 is not None:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..errors import ParameterError, check_finite, check_range
 
 IC_KINDS = ("stationary", "walker", "custom")
@@ -85,10 +87,8 @@ class InitialCondition:
             return self.x0
         return math.pi / require_positive_B(params.B)
 
-    def checked(self, y: "np.ndarray") -> "np.ndarray":
+    def checked(self, y: np.ndarray) -> np.ndarray:
         """``y`` if every component is finite, else a ParameterError naming the culprit."""
-        import numpy as np
-
         if not np.all(np.isfinite(y)):
             name = "X0" if self.kind == "custom" else "perturbation"
             raise ParameterError(name, self.X0 if self.kind == "custom" else self.perturbation,

@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from .. import __version__
 from ..analysis import Behavior, RunConfig, classify_point
