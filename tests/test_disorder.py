@@ -272,3 +272,65 @@ def test_cli_sweep_over_seed(capsys, tmp_path):
     assert ds.seed.dtype == np.float64 and list(ds.seed.values) == [0, 1, 2, 3]
     assert "seed" in ds.seed.attrs["long_name"]
     assert symbol("seed") == r"$\mathrm{seed}$" and symbol("strength") == "$S$"
+
+
+def test_ensemble_msd_exponent_through_the_sweep_engine():
+    """MSD and its exponent from the stored displacements: the mean of the squares over seeds,
+    2 for ballistic (runaway) walkers, and refused for a dataset without displacements."""
+    from pilotwave.model.disorder import ensemble_summary
+    from pilotwave.solvers.layout import checkpoint_times
+    from pilotwave.sweep import make_spec, run_sweep
+
+    spec = make_spec(["strength=0,0.5", "seed=0:3:4"], sigma=10, r=10, A=1, B=5, ic="walker",
+                     model=DIS, t_end=400.0)
+    ds = run_sweep(spec, progress=False).load()
+    assert ds.displacement.dims == ("strength", "seed", "checkpoint")
+    assert ds.displacement.attrs["checkpoint_times"] == checkpoint_times(400.0)
+    summ = ensemble_summary(ds)
+    want = (ds.displacement.values ** 2).mean(axis=1)
+    assert np.allclose(summ.msd.values, want, rtol=1e-14, atol=0)
+    assert np.array_equal(summ.msd.checkpoint_time.values, checkpoint_times(400.0))
+    # runaway walkers at these strengths: x - x0 ~ u t, MSD ~ t^2
+    assert np.all(np.abs(summ.alpha.values - 2.0) < 0.01), summ.alpha.values
+    t = np.array(checkpoint_times(400.0))
+    sel = t >= 0.05 * 400.0
+    slope = np.polyfit(np.log(t[sel]), np.log(want[0, sel]), 1)[0]
+    assert summ.alpha.values[0] == pytest.approx(slope, rel=1e-12)
+    with pytest.raises(ParameterError, match="displacement"):
+        ensemble_summary(ds.drop_vars("displacement"))
+
+
+def test_cli_ensemble_table_json_plot_and_errors(capsys, tmp_path):
+    import json
+
+    from pilotwave.cli import main
+    from pilotwave.model.disorder import ensemble_summary
+    from pilotwave.sweep import open_store
+
+    def cli(args):
+        with pytest.raises(SystemExit) as exc:
+            main(args)
+        out, err = capsys.readouterr()
+        return exc.value.code, out, err
+
+    store = tmp_path / "ens.zarr"
+    rc, _, err = cli(["sweep", "--disorder", "phase:0", "--vary", "strength=0,1.5",
+                      "--vary", "seed=0:3:4", "--A", "1", "--B", "5", "--sigma", "10", "--r", "10",
+                      "--ic", "walker", "--t-end", "200", "--store", str(store)])
+    assert rc == 0, err
+    want = ensemble_summary(open_store(store))
+    rc, out, err = cli(["ensemble", str(store), "--json", "--plot", str(tmp_path / "loc.png")])
+    assert rc == 0, err
+    js = json.loads(out)
+    assert js["coords"] == {"strength": [0.0, 1.5]} and js["n_realisations"] == [4, 4]
+    assert np.allclose(js["alpha"], want.alpha.values) and js["alpha"][0] == pytest.approx(2.0, abs=0.01)
+    assert np.allclose(js["bounded_fraction"], want.bounded_fraction.values)
+    assert (tmp_path / "loc.png").stat().st_size > 10_000
+    rc, out, _ = cli(["ensemble", str(store)])
+    assert rc == 0 and "bounded_fraction" in out and "alpha" in out
+    for args, needle in ((["--fit-from", "0"], "fit-from"), (["--over", "A"], "over"),
+                         (["--plot", str(tmp_path / "x.txt")], "plot")):
+        rc, out, err = cli(["ensemble", str(store), *args])
+        assert rc == 2 and needle in err and "Traceback" not in err and err.count("\n") == 1, err
+    rc, _, err = cli(["ensemble", str(tmp_path / "missing.zarr")])
+    assert rc == 2 and "does not exist" in err

@@ -601,3 +601,26 @@ def test_batch_determinism_full_length(numba_threads):
         perm = np.random.default_rng(5).permutation(len(P))
         two = run_batch(FULL, P[perm], Y0[perm], H[perm], **kw)
     assert one.features[perm].tobytes() == two.features.tobytes()
+
+
+@pytest.mark.parametrize("point, ic", [((10.0, 10.0, 1.0, 5.0), "walker"),
+                                       ((8.0, 15.0, 1.0, 5.0), "custom"),
+                                       ((10.0, 10.0, 0.0, 5.0), "walker")])
+def test_displacement_checkpoints_match_scipy(point, ic):
+    """x(t_k) - x(0) at the octave-spaced checkpoints (ensemble MSD), against DOP853 at 1e-12;
+    the free walker (A = 0) also against its closed form x0 + sqrt(r-1) t."""
+    params = Params(*point)
+    ic = InitialCondition("custom", x0=0.3, X0=1.0) if ic == "custom" else InitialCondition(ic)
+    y0 = FULL.initial_state(params, ic)
+    t_end = 64.0
+    times = np.array(L.checkpoint_times(t_end))
+    assert times[-1] == t_end and np.allclose(times[1:] / times[:-1], 2.0)
+    _, _, feats = run_kernel(params, y0, t_end, 1e-10, 1e-12,
+                             max_step_for(FULL, params, y0, t_end, resolve_settings("reference")),
+                             dt_out=t_end)
+    got = feats[L.DISPLACEMENT:L.DISPLACEMENT + L.N_CHECKPOINTS]
+    ref = scipy_reference(FULL, params, y0, np.concatenate([[0.0], times]))[1:, 0] - y0[0]
+    assert np.all(np.isfinite(got))
+    assert np.max(np.abs(got - ref)) < 1e-7 * max(1.0, np.max(np.abs(ref)))
+    if params.A == 0.0:
+        assert np.allclose(got, math.sqrt(params.r - 1.0) * times, rtol=1e-9, atol=1e-9)

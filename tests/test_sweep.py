@@ -53,10 +53,16 @@ def cli(args, capsys):
     return exc.value.code, out, err
 
 
+def default_sigint() -> None:
+    """A child started from a shell's background job inherits SIGINT ignored; give it back the
+    default, so that Python installs its KeyboardInterrupt handler as it does for a user."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def run_subprocess(args, env=None, **kw):
     code = f"from pilotwave.cli import main; main({[str(a) for a in args]!r})"
     return subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint, **kw)
 
 
 def done_count(store: Path) -> int:

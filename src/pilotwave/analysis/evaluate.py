@@ -152,6 +152,7 @@ def _realisation(model, p: np.ndarray, cols: dict[str, np.ndarray], j: int,
 
 def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig()) -> dict[str, np.ndarray]:
     """Integrate and classify N points; returns named 1-D arrays (plus ``maxima_X`` (N, 16),
+    ``displacement`` (N, 12): x(t_k) - x(0) at ``layout.checkpoint_times(t_end)``, and
     ``final_state`` (N, dim)).
 
     ``points`` maps names among A, B, sigma, r, x0, X0 (and, with a disordered model, seed and
@@ -193,6 +194,7 @@ def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict
     out["steps_accepted"] = F[:, L.STEPS_ACCEPTED].astype(np.int64)
     out["steps_rejected"] = F[:, L.STEPS_REJECTED].astype(np.int64)
     out["maxima_X"] = last_maxima_X(res.maxima, F[:, L.N_MAXIMA].astype(np.int64))
+    out["displacement"] = np.ascontiguousarray(F[:, L.DISPLACEMENT:L.DISPLACEMENT + L.N_CHECKPOINTS])
     out["final_state"] = res.final_state
     return out
 

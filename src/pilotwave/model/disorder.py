@@ -452,7 +452,7 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
 
 
 def ensemble_summary(ds, over: str = "seed", *, bound_wells: float = 4.0,
-                     bound_faraday: float = 4.0):
+                     bound_faraday: float = 4.0, fit_from: float = 0.05):
     """Localisation statistics of a sweep over disorder realisations (``--vary seed=...``).
 
     ``ds``: a sweep Dataset (``run_sweep`` / ``open_store``) with an ``over`` dimension. A point
@@ -465,8 +465,12 @@ def ensemble_summary(ds, over: str = "seed", *, bound_wells: float = 4.0,
     Returns an xarray Dataset over the remaining coordinates with ``bounded_fraction`` (in
     [0, 1]; NaN where no realisation is computed or B <= 0), ``speed`` (mean over realisations
     of |mean_velocity|), ``n_realisations`` (computed points per coordinate) and per point
-    ``bounded``, and ``bound_length`` L_b. The MSD exponent needs trajectories, which a sweep
-    store does not keep: use ``ensemble`` for it.
+    ``bounded``, and ``bound_length`` L_b; and from the stored ``displacement`` (x(t_k) - x(0)
+    at the octave-spaced checkpoint times t_k, see ``solvers.layout.checkpoint_times``):
+    ``msd`` (coordinates x ``checkpoint``), the ensemble mean-square displacement
+    <(x(t_k) - x(0))^2> over realisations, and ``alpha``, its growth exponent: the least-squares
+    slope of log MSD against log t over the checkpoints in [fit_from t_end, t_end] (the same
+    definition as ``ensemble``; 2 ballistic, 1 diffusive, 0 localised).
     """
     import xarray as xr
 
@@ -493,13 +497,36 @@ def ensemble_summary(ds, over: str = "seed", *, bound_wells: float = 4.0,
     n = computed.sum(over)
     frac = (bounded.sum(over) / n.where(n > 0)).where(np.isfinite(L_b))
     speed = np.abs(ds["mean_velocity"].astype(np.float64)).where(computed).mean(over)
+    msd, alpha = _msd_of_sweep(ds, over, computed, fit_from)
     out = xr.Dataset(
         {"bounded_fraction": frac, "speed": speed, "n_realisations": n.astype(np.int64),
-         "bounded": bounded, "bound_length": L_b},
+         "bounded": bounded, "bound_length": L_b, "msd": msd, "alpha": alpha},
         attrs={"over": over, "bound_wells": bound_wells, "bound_faraday": bound_faraday,
                **{k: ds.attrs[k] for k in ("model", "t_end", "t_window") if k in ds.attrs}},
     )
     out["bounded_fraction"].attrs["long_name"] = (
         f"fraction of bounded trajectories over {over} (x_range < bound_length, status 0)")
     out["speed"].attrs["long_name"] = f"mean over {over} of |mean_velocity|"
+    out["alpha"].attrs["long_name"] = (f"growth exponent of the MSD over {over}, fitted on "
+                                       f"t in [{fit_from:g} t_end, t_end]")
     return out
+
+
+def _msd_of_sweep(ds, over: str, computed, fit_from: float):
+    """Ensemble MSD at the checkpoint times and its fitted exponent (``ensemble_summary``)."""
+    import xarray as xr
+
+    from ..solvers.layout import checkpoint_times
+
+    if "displacement" not in ds or "t_end" not in ds.attrs:
+        raise ParameterError("dataset", "displacement",
+                             "is missing: a store written before pilotwave kept displacements; "
+                             "rerun the sweep with --overwrite")
+    t_end = float(ds.attrs["t_end"])
+    times = np.asarray(checkpoint_times(t_end))
+    disp = ds["displacement"].astype(np.float64).where(computed)
+    msd = (disp ** 2).mean(over).assign_coords(checkpoint_time=("checkpoint", times))
+    msd.attrs["long_name"] = f"mean over {over} of (x(t_k) - x(0))^2"
+    alpha = xr.apply_ufunc(lambda m: msd_exponent(times, m, fit_from * t_end, t_end), msd,
+                           input_core_dims=[["checkpoint"]], vectorize=True)
+    return msd, alpha

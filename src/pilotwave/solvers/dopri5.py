@@ -224,6 +224,10 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     for j in range(feats.shape[0]):
         feats[j] = 0.0
     feats[L.LYAPUNOV] = np.nan
+    for k in range(L.N_CHECKPOINTS):
+        feats[L.DISPLACEMENT + k] = np.nan
+    x_start = y[0]
+    i_ck = 0                    # next displacement checkpoint
     n_out = samples.shape[0]
     n_ring = ring.shape[0]
     if n_ring > 0:
@@ -424,6 +428,15 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
                 xmin = min(xmin, xs)
                 xmax = max(xmax, xs)
             i_out += 1
+
+        # displacement checkpoints in (t, t_new]
+        while i_ck < L.N_CHECKPOINTS:
+            tc = math.ldexp(t_end, i_ck + 1 - L.N_CHECKPOINTS)
+            if tc > t_new:
+                break
+            th = min(1.0, max(0.0, (tc - t) / h))
+            feats[L.DISPLACEMENT + i_ck] = dense_value(rc, th, 0) - x_start
+            i_ck += 1
 
         if t_new > t_window:
             th0 = 0.0

@@ -45,20 +45,26 @@ from ..analysis import OUTPUTS, cf_attrs
 from ..analysis.evaluate import N_MAXIMA_STORED
 from ..errors import ParameterError
 from ..model import get_model
+from ..solvers import layout as L
 from .plan import Chunk, ChunkPlan
 from .spec import LONG_NAMES, SPEC_FORMAT, SweepSpec, x0_rule
 
-STORE_FORMAT = "pilotwave.sweep-store/1"
+STORE_FORMAT = "pilotwave.sweep-store/2"
 MAXIMUM_DIM = "maximum"
+CHECKPOINT_DIM = "checkpoint"
 CHUNK_DIM = "chunk"
 DONE_VAR = "chunk_done"
 MAXIMA_VAR = "maxima_X"
+DISPLACEMENT_VAR = "displacement"
+# stored variables with a trailing dimension of their own: name -> (dimension, length)
+TRAILING: dict[str, tuple[str, int]] = {MAXIMA_VAR: (MAXIMUM_DIM, N_MAXIMA_STORED),
+                                        DISPLACEMENT_VAR: (CHECKPOINT_DIM, L.N_CHECKPOINTS)}
 CREATED_ATTR = "created"   # the only attribute that differs between two runs of the same sweep
 
 _INT8 = ("behavior", "status")
 _INT16 = ("flags",)
 _INT64 = ("maxima_per_period", "n_maxima", "steps_accepted", "steps_rejected")
-STORED: tuple[str, ...] = tuple(OUTPUTS) + (MAXIMA_VAR,)
+STORED: tuple[str, ...] = tuple(OUTPUTS) + tuple(TRAILING)
 
 
 def stored_dtype(name: str) -> np.dtype:
@@ -76,10 +82,17 @@ def fill_value(dtype: np.dtype) -> Any:
     return np.nan if np.dtype(dtype).kind == "f" else -1
 
 
-def variable_attrs(name: str) -> dict[str, Any]:
+def variable_attrs(name: str, t_end: float | None = None) -> dict[str, Any]:
     if name == MAXIMA_VAR:
         return {"long_name": f"the last {N_MAXIMA_STORED} local maxima of X on the window, oldest "
                              "first, NaN-padded at the start (bifurcation diagrams)"}
+    if name == DISPLACEMENT_VAR:
+        attrs = {"long_name": "x(t_k) - x(0) at the checkpoint times t_k = t_end 2**(k - "
+                              f"{L.N_CHECKPOINTS - 1}), k = 0..{L.N_CHECKPOINTS - 1} (mean-square "
+                              "displacement of ensembles; NaN where the run ended before t_k)"}
+        if t_end is not None:
+            attrs["checkpoint_times"] = L.checkpoint_times(t_end)
+        return attrs
     attrs: dict[str, Any] = {"long_name": OUTPUTS[name]}
     if name == "behavior":
         cf = cf_attrs()
@@ -158,15 +171,15 @@ class SpecMismatchError(StoreError):
 
 
 def dims_of(spec: SweepSpec, name: str) -> tuple[str, ...]:
-    return spec.dims + ((MAXIMUM_DIM,) if name == MAXIMA_VAR else ())
+    return spec.dims + ((TRAILING[name][0],) if name in TRAILING else ())
 
 
 def shape_of(spec: SweepSpec, name: str) -> tuple[int, ...]:
-    return spec.shape + ((N_MAXIMA_STORED,) if name == MAXIMA_VAR else ())
+    return spec.shape + ((TRAILING[name][1],) if name in TRAILING else ())
 
 
 def chunks_of(plan: ChunkPlan, name: str) -> tuple[int, ...]:
-    return plan.chunk_shape + ((N_MAXIMA_STORED,) if name == MAXIMA_VAR else ())
+    return plan.chunk_shape + ((TRAILING[name][1],) if name in TRAILING else ())
 
 
 def coordinate(spec: SweepSpec, name: str) -> xr.Variable:
@@ -197,7 +210,8 @@ class MemoryStore:
         self.flags[chunk.index] = 1
 
     def dataset(self) -> xr.Dataset:
-        data = {n: xr.Variable(dims_of(self.spec, n), self.arrays[n], variable_attrs(n))
+        t_end = self.spec.config.t_end
+        data = {n: xr.Variable(dims_of(self.spec, n), self.arrays[n], variable_attrs(n, t_end))
                 for n in STORED}
         data[DONE_VAR] = xr.Variable((CHUNK_DIM,), self.flags, done_attrs())
         coords = {d: coordinate(self.spec, d) for d in self.spec.dims}
@@ -435,7 +449,7 @@ def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dic
         shape = shape_of(spec, n)
         # one dask chunk per variable: the template is never computed, only its metadata written
         lazy = da.full(shape, fill_value(dtype), dtype=dtype, chunks=shape)
-        data[n] = xr.Variable(dims_of(spec, n), lazy, variable_attrs(n))
+        data[n] = xr.Variable(dims_of(spec, n), lazy, variable_attrs(n, spec.config.t_end))
         encoding[n] = {"chunks": chunks_of(plan, n), "fill_value": fill_value(dtype)}
     data[DONE_VAR] = xr.Variable((CHUNK_DIM,), da.zeros(plan.n_chunks, dtype=np.int8,
                                                         chunks=plan.n_chunks), done_attrs())

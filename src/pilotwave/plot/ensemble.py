@@ -1,0 +1,39 @@
+"""Localisation statistics of a disorder ensemble (``disorder.ensemble_summary``) as curves."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from .style import new_figure, styled, symbol
+
+
+@styled
+def localisation_figure(summary: xr.Dataset) -> Figure:
+    """Bounded fraction, MSD exponent alpha and mean |<X>| against the one remaining swept
+    quantity of an ensemble summary (e.g. the disorder strength S)."""
+    dims = [d for d in summary["bounded_fraction"].dims]
+    if len(dims) != 1:
+        raise ValueError("a localisation plot needs exactly one quantity besides the "
+                         f"realisations; this ensemble has {dims or 'none'}")
+    x = dims[0]
+    xv = np.asarray(summary[x].values, dtype=float)
+    fig = new_figure(6.0, 6.5)
+    ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
+    ax1.plot(xv, summary["bounded_fraction"].values, "o-", color="C0")
+    ax1.set_ylabel("bounded fraction")
+    ax1.set_ylim(-0.05, 1.05)
+    ax2.plot(xv, summary["alpha"].values, "s-", color="C3")
+    for level, text in ((2.0, "ballistic"), (1.0, "diffusive"), (0.0, "localised")):
+        ax2.axhline(level, color="0.6", lw=0.8, ls=":")
+        ax2.annotate(text, (1.0, level), xycoords=("axes fraction", "data"), ha="right",
+                     va="bottom", fontsize=7, color="0.4")
+    ax2.set_ylabel(r"MSD exponent $\alpha$")
+    ax3.plot(xv, summary["speed"].values, "^-", color="C2")
+    ax3.set_ylabel(r"mean $|\langle X\rangle|$")
+    ax3.set_xlabel(symbol(x))
+    n = summary["n_realisations"].values
+    fig.suptitle(f"{summary.attrs.get('model', '')}: {int(n.min())}-{int(n.max())} "
+                 f"realisations per point", fontsize=8)
+    return fig
