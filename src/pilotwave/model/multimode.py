@@ -41,7 +41,7 @@ HEADER = 5   # sigma, r, A, B, M
 @nb.njit(cache=True)
 def rhs(y, p, out):
     """The multi-mode system (module docstring); mode j's (Y_j, Z_j) at y[2+2j], y[3+2j]."""
-    sigma, r, A, B = p[0], p[1], p[2], p[3]
+    sigma, A, B = p[0], p[2], p[3]     # p[1] = r enters through the per-mode p[oR + j]
     M = int(p[4])
     oR = HEADER + 2 * M
     oK2 = HEADER + 3 * M
@@ -61,7 +61,7 @@ def rhs(y, p, out):
 @nb.njit(cache=True)
 def jvp(y, p, v, out):
     """Jacobian of the multi-mode system at ``y`` applied to ``v``."""
-    sigma, r, A, B = p[0], p[1], p[2], p[3]
+    sigma, A, B = p[0], p[2], p[3]     # p[1] = r enters through the per-mode p[oR + j]
     M = int(p[4])
     oR = HEADER + 2 * M
     oK2 = HEADER + 3 * M
