@@ -502,7 +502,8 @@ def ensemble_summary(ds, over: str = "seed", *, bound_wells: float = 4.0,
         {"bounded_fraction": frac, "speed": speed, "n_realisations": n.astype(np.int64),
          "bounded": bounded, "bound_length": L_b, "msd": msd, "alpha": alpha},
         attrs={"over": over, "bound_wells": bound_wells, "bound_faraday": bound_faraday,
-               **{k: ds.attrs[k] for k in ("model", "t_end", "t_window") if k in ds.attrs}},
+               **{k: ds.attrs[k] for k in ("model", "t_end", "t_window", "initial_condition",
+                                           "A", "B", "sigma", "r") if k in ds.attrs}},
     )
     out["bounded_fraction"].attrs["long_name"] = (
         f"fraction of bounded trajectories over {over} (x_range < bound_length, status 0)")

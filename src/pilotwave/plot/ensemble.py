@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from .style import new_figure, styled, symbol
+from .style import fmt, new_figure, styled, symbol
 
 
 @styled
@@ -33,7 +35,20 @@ def localisation_figure(summary: xr.Dataset) -> Figure:
     ax3.plot(xv, summary["speed"].values, "^-", color="C2")
     ax3.set_ylabel(r"mean $|\langle X\rangle|$")
     ax3.set_xlabel(symbol(x))
-    n = summary["n_realisations"].values
-    fig.suptitle(f"{summary.attrs.get('model', '')}: {int(n.min())}-{int(n.max())} "
-                 f"realisations per point", fontsize=8)
+    ax2.set_ylim(min(-0.2, float(np.nanmin(summary["alpha"].values, initial=0.0)) - 0.1),
+                 max(2.3, float(np.nanmax(summary["alpha"].values, initial=0.0)) + 0.1))
+    fig.suptitle(title(summary), fontsize=8)
     return fig
+
+
+def title(summary: xr.Dataset) -> str:
+    """E.g. 'phase disorder, A = 1, B = 5, sigma = 10, r = 10, IC walker: 64 realisations'."""
+    attrs = summary.attrs
+    kind = re.search(r"kind=(\w+)", str(attrs.get("model", "")))
+    fixed = [f"${symbol(k).strip('$')} = {fmt(attrs[k])}$" for k in ("A", "B", "sigma", "r")
+             if k in attrs]
+    ic = attrs.get("initial_condition")
+    n = summary["n_realisations"].values
+    count = f"{int(n.min())}" if n.min() == n.max() else f"{int(n.min())}-{int(n.max())}"
+    head = f"{kind.group(1)} disorder" if kind else str(attrs.get("model", ""))
+    return ", ".join([head, *fixed] + ([f"IC {ic}"] if ic else [])) + f": {count} realisations"

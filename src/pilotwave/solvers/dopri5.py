@@ -227,7 +227,8 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     for k in range(L.N_CHECKPOINTS):
         feats[L.DISPLACEMENT + k] = np.nan
     x_start = y[0]
-    i_ck = 0                    # next displacement checkpoint
+    i_ck = 0                    # next displacement checkpoint, at time t_ck
+    t_ck = math.ldexp(t_end, 1 - L.N_CHECKPOINTS)
     n_out = samples.shape[0]
     n_ring = ring.shape[0]
     if n_ring > 0:
@@ -430,13 +431,11 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             i_out += 1
 
         # displacement checkpoints in (t, t_new]
-        while i_ck < L.N_CHECKPOINTS:
-            tc = math.ldexp(t_end, i_ck + 1 - L.N_CHECKPOINTS)
-            if tc > t_new:
-                break
-            th = min(1.0, max(0.0, (tc - t) / h))
+        while t_ck <= t_new and i_ck < L.N_CHECKPOINTS:
+            th = min(1.0, max(0.0, (t_ck - t) / h))
             feats[L.DISPLACEMENT + i_ck] = dense_value(rc, th, 0) - x_start
             i_ck += 1
+            t_ck *= 2.0         # exactly layout.checkpoint_time(i_ck, t_end)
 
         if t_new > t_window:
             th0 = 0.0
