@@ -564,3 +564,28 @@ def test_memory_is_bounded_by_the_chunk_not_the_grid(tmp_path):
     grid_bytes = 200 * 200 * (len(STORED) - 1 + 16) * 8
     assert growth[200] < growth[20] + 4_000_000, res
     assert growth[200] < grid_bytes / 2, res
+
+
+def test_store_names_are_unique_ignoring_case(tmp_path):
+    """x_min/X_min, x_max/X_max and a basin sweep's x0/X0 would share a directory on macOS or
+    Windows; on disk they differ in more than case, and open_store gives the real names back."""
+    from pilotwave.plot import open_sweep
+
+    store = tmp_path / "basin.zarr"
+    spec = make_spec(["x0=0:1.2:3", "X0=-2:2:2"], sigma=10, r=10, A=1, B=5, ic="custom",
+                     t_end=50.0)
+    ref = run_sweep(spec, progress=False).load()
+    run_sweep(spec, store=store, progress=False, chunk_size=2)
+    on_disk = [p.name for p in store.iterdir()]
+    assert len({n.lower() for n in on_disk}) == len(on_disk), sorted(on_disk)
+    for opened in (open_store(store), open_sweep(store)):
+        ds = opened.load()
+        assert ds.behavior.dims == ("x0", "X0") and "pilotwave_name" not in ds.X0.attrs
+        assert np.array_equal(ds.x0.values, [0.0, 0.6, 1.2]) and np.array_equal(ds.X0.values, [-2, 2])
+        for name in ("x_min", "X_min", "x_max", "X_max", "mean_velocity", "displacement"):
+            assert np.array_equal(ds[name].values, ref[name].values, equal_nan=True), name
+    # the X minimum is the velocity's, not the position's
+    assert not np.allclose(ds.X_min.values, ds.x_min.values)
+    # resume finds the renamed arrays: the same command computes nothing
+    rep = run_sweep_report(spec, store=store, progress=False, chunk_size=2)
+    assert rep.computed == 0

@@ -49,8 +49,9 @@ def open_sweep(path: str | os.PathLike[str]) -> xr.Dataset:
     path = os.fspath(path)
     if path.endswith((".nc", ".nc4", ".netcdf")):
         return xr.open_dataset(path)
-    # sweep stores are not consolidated (not part of Zarr v3); per-array metadata always works
-    return xr.open_dataset(path, engine="zarr", consolidated=False, chunks=None)
+    from ..sweep import open_store
+
+    return open_store(path)
 
 
 def clean(ds: xr.Dataset) -> xr.Dataset:

@@ -170,6 +170,31 @@ class SpecMismatchError(StoreError):
                                 "it (or choose another --store)")
 
 
+NAME_ATTR = "pilotwave_name"   # the variable's name, on arrays stored under another name
+
+
+def disk_names(spec: SweepSpec) -> dict[str, str]:
+    """The Zarr array name of every variable and coordinate of ``spec``'s store.
+
+    On a case-insensitive file system (macOS, Windows) arrays named ``x_min`` and ``X_min`` (or
+    the coordinates ``x0`` and ``X0`` of a basin sweep) would be one directory and overwrite each
+    other. A name that equals another ignoring case, and is not all lower case, is stored with
+    trailing underscores (``X_min_``) and its real name in the array's ``pilotwave_name``
+    attribute; ``open_store`` gives the real names back.
+    """
+    names = STORED + tuple(spec.dims) + (DONE_VAR,)
+    taken = {n.lower() for n in names if n == n.lower()}
+    out: dict[str, str] = {}
+    for n in names:
+        d = n
+        if n != n.lower():
+            while d.lower() in taken:
+                d += "_"
+            taken.add(d.lower())
+        out[n] = d
+    return out
+
+
 def dims_of(spec: SweepSpec, name: str) -> tuple[str, ...]:
     return spec.dims + ((TRAILING[name][0],) if name in TRAILING else ())
 
@@ -242,8 +267,9 @@ class ZarrStore:
         self.path = Path(path)
         self.spec, self.plan, self.attrs, self.resumed = spec, plan, attrs, resumed
         self._group = zarr.open_group(str(self.path), mode="r+", zarr_format=3)
+        self._disk = disk_names(spec)
         self._done = self._group[DONE_VAR]
-        self._arrays = {n: self._group[n] for n in STORED}
+        self._arrays = {n: self._group[self._disk[n]] for n in STORED}
         self._async = ({n: a._async_array for n, a in self._arrays.items()}
                        if _sync is not None and all(hasattr(a, "_async_array")
                                                     for a in self._arrays.values()) else None)
@@ -302,8 +328,10 @@ class ZarrStore:
         """``write`` as an xarray region write (the reference the fast path is checked against)."""
         data = {n: (self._dims[n], arrays[n].reshape(chunk.shape + arrays[n].shape[1:]))
                 for n in STORED}
-        xr.Dataset(data).to_zarr(str(self.path), region=dict(zip(self.spec.dims, chunk.region)),
-                                 mode="r+", zarr_format=3, consolidated=False)
+        region = {self._disk[d]: r for d, r in zip(self.spec.dims, chunk.region)}
+        renamed = {n: d for n, d in self._disk.items() if d != n}
+        xr.Dataset(data).rename(renamed).to_zarr(str(self.path), region=region, mode="r+",
+                                                    zarr_format=3, consolidated=False)
         self._done[chunk.index] = 1
 
     def dataset(self) -> xr.Dataset:
@@ -334,6 +362,11 @@ def open_store(path: str | os.PathLike) -> xr.Dataset:
     """Open a sweep store lazily (nothing is read until a variable's values are used)."""
     ds = xr.open_dataset(os.fspath(path), engine="zarr", consolidated=False, chunks=None,
                          zarr_format=3)
+    real = {k: v.attrs[NAME_ATTR] for k, v in ds.variables.items() if NAME_ATTR in v.attrs}
+    if real:
+        ds = ds.rename(real)
+        for n in real.values():
+            del ds[n].attrs[NAME_ATTR]
     order = [n for n in STORED + (DONE_VAR,) if n in ds.data_vars]
     ds = ds[order + [n for n in ds.data_vars if n not in order]]
     for n in ("behavior", DONE_VAR):  # JSON attributes come back as lists; CF wants the dtype
@@ -456,6 +489,12 @@ def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dic
     encoding[DONE_VAR] = {"chunks": (1,), "fill_value": 0}
     coords = {d: coordinate(spec, d) for d in spec.dims}
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    disk = disk_names(spec)
+    for n, d in disk.items():
+        if d != n:
+            ds[n].attrs[NAME_ATTR] = n
+    ds = ds.rename({n: d for n, d in disk.items() if d != n})
+    encoding = {disk[n]: e for n, e in encoding.items()}
     # Written beside the target and renamed into place, so that ``path`` is either absent or a
     # complete template, whenever the process is killed.
     parent = path.absolute().parent
@@ -482,11 +521,12 @@ def template_complete(path: Path, spec: SweepSpec, plan: ChunkPlan) -> bool:
     try:
         group = zarr.open_group(str(path), mode="r", zarr_format=3)
         names = set(group.array_keys())
+        disk = disk_names(spec)
         for n in STORED + tuple(spec.dims) + (DONE_VAR,):
-            if n not in names:
+            if disk[n] not in names:
                 return False
         for n in STORED:
-            arr = group[n]
+            arr = group[disk[n]]
             if (tuple(arr.shape) != shape_of(spec, n) or arr.dtype != stored_dtype(n)
                     or tuple(arr.chunks) != chunks_of(plan, n)):
                 raise StoreError(path, f"store {path}: variable {n} has shape {arr.shape}, "
@@ -495,7 +535,7 @@ def template_complete(path: Path, spec: SweepSpec, plan: ChunkPlan) -> bool:
             raise StoreError(path, f"store {path}: {DONE_VAR} does not match the chunk plan; "
                                    "use --overwrite")
         for d in spec.dims:
-            if not np.array_equal(np.asarray(group[d][:]), spec.coords()[d]):
+            if not np.array_equal(np.asarray(group[disk[d]][:]), spec.coords()[d]):
                 raise StoreError(path, f"store {path}: the coordinates of {d} differ from this "
                                        "command's (another numpy?); use --overwrite")
     except StoreError:
