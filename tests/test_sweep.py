@@ -589,3 +589,14 @@ def test_store_names_are_unique_ignoring_case(tmp_path):
     # resume finds the renamed arrays: the same command computes nothing
     rep = run_sweep_report(spec, store=store, progress=False, chunk_size=2)
     assert rep.computed == 0
+
+
+def test_unwritable_store_or_output_directory_is_one_line_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    for args in (["sweep", "--vary", "A=0.5:1:2", "--B", "1", "--sigma", "10", "--r", "10",
+                  "--t-end", "10", "--store", str(blocker / "x.zarr")],
+                 ["reproduce", "--out", str(blocker / "figs"), "--only", "fig2"]):
+        rc, out, err = cli(args, capsys)
+        assert rc == 2 and err.startswith("pilotwave: error:") and err.count("\n") == 1, err
+        assert "Traceback" not in err and str(blocker) in err

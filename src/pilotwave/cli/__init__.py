@@ -37,6 +37,9 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(130)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
+    except OSError as exc:  # an unwritable or unreadable path: say which, no traceback
+        where = f" ({exc.filename})" if exc.filename else ""
+        _fail(f"{exc.strerror or exc}{where}")
     except _cex.ClickException as exc:
         _fail(exc.format_message().replace("\n", " "))
     sys.exit(rc if isinstance(rc, int) else 0)

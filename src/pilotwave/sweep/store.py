@@ -498,16 +498,18 @@ def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dic
     # Written beside the target and renamed into place, so that ``path`` is either absent or a
     # complete template, whenever the process is killed.
     parent = path.absolute().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    for stale in parent.glob(f".{path.name}.creating-*"):
-        shutil.rmtree(stale, ignore_errors=True)
     tmp = parent / f".{path.name}.creating-{uuid.uuid4().hex[:12]}"
     try:
+        parent.mkdir(parents=True, exist_ok=True)
+        for stale in parent.glob(f".{path.name}.creating-*"):
+            shutil.rmtree(stale, ignore_errors=True)
         ds.to_zarr(str(tmp), mode="w-", compute=False, zarr_format=3, consolidated=False,
                    encoding=encoding)
         if path.is_dir():
             path.rmdir()  # an empty directory (inspect_path checked)
         os.rename(tmp, path)
+    except OSError as exc:
+        raise StoreError(path, f"cannot create store {path}: {exc.strerror or exc}") from None
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
