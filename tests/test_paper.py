@@ -109,3 +109,14 @@ def test_animate_bad_suffix(tmp_path, capsys):
         main(["animate", "--sigma", "10", "--r", "10", "--A", "1", "--B", "0.5",
               "--t-end", "20", "--out", str(tmp_path / "walk.avi")])
     assert exc.value.code == 2
+
+
+def test_store_names_keep_presets_and_durations_apart(tmp_path):
+    from pilotwave.paper.reproduce import Options, store_path
+
+    panel = FIGURES["fig5"].panels[0]
+    names = {store_path(Options(out=tmp_path, quick=q, preset=p, t_end=t), panel).name
+             for q in (True, False) for p in ("default", "paper") for t in (2000.0, 100.0)}
+    assert len(names) == 8
+    assert store_path(Options(out=tmp_path, quick=True), panel).name == "fig5a-quick.zarr"
+    assert store_path(Options(out=tmp_path, preset="paper"), panel).name == "fig5a-full-paper.zarr"

@@ -50,6 +50,10 @@ class Options:
 
 def store_path(opts: Options, panel: MapPanel) -> Path:
     tag = opts.resolution if opts.grid is None else f"grid{opts.grid}"
+    if opts.preset != "default":   # stores of another preset live beside, not in the way
+        tag += f"-{opts.preset}"
+    if opts.t_end != 2000.0:
+        tag += f"-t{opts.t_end:g}"
     return opts.out / STORE_DIR / f"{panel.store_name}-{tag}.zarr"
 
 
