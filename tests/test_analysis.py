@@ -50,7 +50,8 @@ def test_multiloop_orbit_of_fig4a():
     assert res["maxima_per_period"] >= 3
     assert res["wavelengths_per_period"] == 0
     # amplitude of the order of the self-generated wavelength 2 pi (paper Sec. IV)
-    assert 2.0 < res["x_range_length"] < 4 * 2 * np.pi
+    assert 2.0 < res["x_range"] < 4 * 2 * np.pi
+    assert res["x_range"] == pytest.approx(res["x_max"] - res["x_min"], rel=1e-15)
 
 
 def test_runaway_drifts_an_integer_number_of_wavelengths():

@@ -236,6 +236,4 @@ def classify_point(params: Params, ic: InitialCondition | str = "stationary",
     res["flags"] = flag_names(int(out["flags"][0]))
     res["maxima_X"] = [float(v) for v in out["maxima_X"][0] if math.isfinite(v)]
     res["final_state"] = [float(v) for v in out["final_state"][0]]
-    res["x_range"] = [float(out["x_min"][0]), float(out["x_max"][0])]
-    res["x_range_length"] = float(out["x_range"][0])
     return res
