@@ -212,10 +212,20 @@ def write_report(opts, path: Path) -> Path:
     section_multistability(lines, opts, run_map)
     section_bragg(lines, opts, run_map)
     section_lowmemory(lines, opts, run_map)
+    lines += ["## Integrator tolerance", "",
+              "Started on a trough with round-off only, and with intermingled basins, a map's "
+              "cells depend on the integrator. Measured on 32 x 32 grids (docs/architecture.md): "
+              "at ode45's tolerances (`--preset paper`, the paper's set-up) 15 % of the Fig. 5(b) "
+              "classes differ from the converged (`reference`) map and the irregular fraction "
+              "doubles; the `default` preset used here differs by 1 %. In the basin of Fig. 6(f) "
+              "default and reference agree on the fractions of each class but not cell by cell "
+              "(29 % of cells swap between back-and-forth and runaway).", ""]
     if opts.timings:
-        lines += ["## Timings", "", "| store | seconds (this run) |", "|---|---|"]
+        lines += ["## Timings", "", "Compute time per store in this run (a store reused from an "
+                  "earlier run shows only the time to read it).", "",
+                  "| store | seconds |", "|---|---|"]
         lines += [f"| {k} | {v:.1f} |" for k, v in opts.timings.items()]
-        lines.append("")
+        lines += [f"| total | {sum(opts.timings.values()):.1f} |", ""]
     lines.append(f"_Report written in {time.perf_counter() - t0:.0f} s._")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
