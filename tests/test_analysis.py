@@ -8,6 +8,7 @@ import pytest
 
 from pilotwave.analysis import Behavior, Flag, RunConfig, Thresholds, classify, classify_point, evaluate_points
 from pilotwave.analysis.lyapunov import lyapunov_two_trajectory
+from pilotwave.errors import ParameterError
 from pilotwave.model import Params
 from pilotwave.solvers import resolve_settings
 
@@ -183,3 +184,71 @@ def test_classifier_rules():
     assert c(lyapunov=0.5)[1] & Flag.lyapunov_disagrees
     # thresholds are parameters: re-classification without integrating
     assert int(classify(_features(max_abs_X=0.5), Thresholds(stationary_velocity=1.0))[0][0]) == Behavior.stationary
+
+
+# -- early exit (RunConfig.early_exit) ------------------------------------------------------
+
+EXIT_POINTS = {
+    # (A, B, sigma, r): settled periodic orbits, which stop early
+    "back_and_forth": (1.0, 5.0, 8.0, 15.0),
+    "multi_loop": (1.0, 5.0, 10.0, 10.0),
+    # never settled at the exit tolerance: chaotic, and a trajectory that rests at round-off
+    # amplitude on a weakly unstable trough (r just above r_c) before turning chaotic
+    "irregular": (1.0, 5.0, 4.5, 19.5),
+    "slow_departure": (float(np.linspace(0.01, 4.0, 32)[30]), float(np.linspace(0.05, 10.0, 32)[18]),
+                       5.0, 20.0),
+}
+
+
+def exit_pair():
+    pts = {k: np.array([p[i] for p in EXIT_POINTS.values()])
+           for i, k in enumerate(("A", "B", "sigma", "r"))}
+    return (evaluate_points(pts, cfg()), evaluate_points(pts, cfg(early_exit=True)),
+            list(EXIT_POINTS))
+
+
+def test_early_exit_keeps_the_classification_of_periodic_orbits():
+    full, fast, names = exit_pair()
+    for j, name in enumerate(names):
+        for k in ("behavior", "maxima_per_period", "wavelengths_per_period"):
+            assert np.array_equal(full[k][j], fast[k][j], equal_nan=True), (name, k)
+        if name in ("back_and_forth", "multi_loop"):
+            assert fast["t_final"][j] < 0.3 * 2000.0 and fast["flags"][j] & Flag.early_exit
+            assert fast["steps_accepted"][j] < 0.3 * full["steps_accepted"][j]
+            assert fast["period"][j] == pytest.approx(full["period"][j], rel=1e-5)
+            for k in ("X_min", "X_max", "max_abs_X"):
+                assert fast[k][j] == pytest.approx(full[k][j], rel=1e-5), (name, k)
+            assert fast["x_range"][j] == pytest.approx(full["x_range"][j], rel=1e-3)
+            assert abs(fast["mean_velocity"][j] - full["mean_velocity"][j]) < 1e-3
+            assert abs(fast["sample_mean_velocity_run"][j]
+                       - full["sample_mean_velocity_run"][j]) < 1e-2
+            assert abs(fast["n_maxima"][j] - full["n_maxima"][j]) <= 1
+            assert np.isnan(fast["lyapunov"][j])   # not measured: the run stopped before the window
+        else:
+            # not settled: the detection only reads, so the run is bit for bit the full one
+            assert fast["t_final"][j] == 2000.0 and not fast["flags"][j] & Flag.early_exit
+            for k in full:
+                assert np.array_equal(full[k][j], fast[k][j], equal_nan=True), (name, k)
+
+
+def test_early_exit_is_deterministic_across_threads(numba_threads):
+    pts = {"A": np.linspace(0.5, 2.0, 6), "B": np.linspace(2.0, 6.0, 6), "sigma": 10.0,
+           "r": 10.0}
+    runs = []
+    for k in (1, 2):
+        with numba_threads(k):
+            runs.append(evaluate_points(pts, cfg(early_exit=True, lyapunov=False)))
+    for name in runs[0]:
+        assert np.array_equal(runs[0][name], runs[1][name], equal_nan=True), name
+
+
+def test_early_exit_is_part_of_a_sweeps_specification(tmp_path):
+    from pilotwave.sweep import SpecMismatchError, make_spec, run_sweep
+
+    fixed = dict(sigma=10.0, r=10.0, B=5.0, t_end=100.0)
+    run_sweep(make_spec(["A=0.5:1:2"], **fixed), store=tmp_path / "s.zarr", progress=False)
+    with pytest.raises(SpecMismatchError, match="early_exit"):
+        run_sweep(make_spec(["A=0.5:1:2"], early_exit=True, **fixed), store=tmp_path / "s.zarr",
+                  progress=False)
+    with pytest.raises(ParameterError, match="early_exit"):
+        make_spec(["A=0.5:1:2"], early_exit="yes", **fixed)

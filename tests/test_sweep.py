@@ -600,3 +600,15 @@ def test_unwritable_store_or_output_directory_is_one_line_exit_2(tmp_path, capsy
         rc, out, err = cli(args, capsys)
         assert rc == 2 and err.startswith("pilotwave: error:") and err.count("\n") == 1, err
         assert "Traceback" not in err and str(blocker) in err
+
+
+def test_cli_sweep_early_exit(tmp_path, capsys):
+    store = tmp_path / "exit.zarr"
+    rc, out, err = cli(["sweep", "--vary", "A=0.9,1.0", "--B", "5", "--sigma", "8", "--r", "15",
+                        "--early-exit", "--store", store, "--json"], capsys)
+    assert rc == 0, err
+    ds = open_store(store)
+    assert ds.attrs["early_exit"] == 1 and json.loads(ds.attrs["spec"])["config"]["early_exit"]
+    # the back-and-forth walkers of Fig. 3(d) stop early, flagged, with the full run's class
+    assert np.all(ds.t_final.values < 2000.0) and np.all(ds.flags.values & 128)
+    assert np.all(ds.behavior.values == Behavior.back_and_forth)

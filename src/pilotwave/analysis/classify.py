@@ -34,6 +34,7 @@ class Flag(enum.IntFlag):
     few_maxima = 16           # too few velocity maxima for the period test
     lyapunov_disagrees = 32   # periodic return map but a clearly positive Lyapunov exponent
     steady = 64               # moving at constant velocity without oscillation (e.g. A = 0)
+    early_exit = 128          # stopped on a periodic orbit before t_end (RunConfig.early_exit)
 
 
 COLORS = {
@@ -128,6 +129,8 @@ def classify(f: dict[str, np.ndarray], thresholds: Thresholds = Thresholds()) ->
     beh[rest] = Behavior.stationary
     flags[rest] = 0
 
+    if "t_end" in g:  # features of an early exit are completed from the orbit
+        flags[(g["status"] == 0) & (g["t_final"] < g["t_end"])] |= Flag.early_exit
     beh[g["status"] != 0] = Behavior.diverged
     return beh, flags
 

@@ -44,6 +44,7 @@ OUTPUTS: dict[str, str] = {
     "X_min": "min X on the window", "X_max": "max X on the window",
     "n_maxima": "local maxima of X found on the window",
     "status": "0 ok, 1 non-finite, 2 step underflow, 3 step budget exhausted",
+    "t_final": "time the integration ended (t_end, or the exit time with early_exit)",
     "steps_accepted": "accepted steps", "steps_rejected": "rejected steps",
 }
 
@@ -61,6 +62,9 @@ class RunConfig:
     settings: SolverSettings = field(default_factory=resolve_settings)
     lyapunov: bool = True
     thresholds: Thresholds = field(default_factory=Thresholds)
+    # stop a trajectory once it is on a periodic orbit (return distance below a tenth of the
+    # classifier's tolerance over >= 5 periods) and complete its window features from the orbit
+    early_exit: bool = False
 
     def __post_init__(self) -> None:
         get_model(self.model)
@@ -76,6 +80,7 @@ class RunConfig:
             "model": get_model(self.model).name, "initial_condition": self.ic, "perturbation": self.perturbation,
             "t_end": self.t_end, "window_fraction": self.window, "t_window": self.t_window,
             "dt_out": self.dt_out, "lyapunov_computed": int(self.lyapunov),
+            "early_exit": int(self.early_exit),
             "return_tolerance": return_tolerance(self.settings.rtol),
         }
         attrs.update(self.settings.as_attrs())
@@ -161,8 +166,14 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
     model, P, Y0, H, cols = prepare(points, config)
     res = run_batch(model, P, Y0, H, t_end=config.t_end, t_window=config.t_window,
                     settings=config.settings, dt_out=config.dt_out, lyapunov=config.lyapunov,
-                    ring_size=DEFAULT_RING)
+                    ring_size=DEFAULT_RING, exit_tol=exit_tolerance(config),
+                    wavelengths=wavelength_of(cols["B"]))
     return features_from_batch(res, cols["B"], config, model.dim)
+
+
+def exit_tolerance(config: RunConfig) -> float:
+    """The early exit's return tolerance: a tenth of the classifier's (0: no early exit)."""
+    return 0.1 * return_tolerance(config.settings.rtol) if config.early_exit else 0.0
 
 
 def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict[str, np.ndarray]:
@@ -185,6 +196,7 @@ def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict
                                                np.round(per[:, 2] / wl), np.nan)
         f["drift_velocity"] = np.where(periodic, per[:, 2] / per[:, 1], f["mean_velocity"])
     f["x_range"] = f["x_max"] - f["x_min"]
+    f["t_end"] = config.t_end
     beh, flags = classify(f, config.thresholds)
     out = {name: np.asarray(f[name]) for name in OUTPUTS if name in f}
     out["behavior"] = beh

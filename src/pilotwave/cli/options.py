@@ -24,6 +24,7 @@ MaxStep = Annotated[Optional[float], typer.Option("--max-step", help="largest st
 Window = Annotated[float, typer.Option("--window", help="fraction of the run before the analysis window")]
 Json = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
 Lyapunov = Annotated[bool, typer.Option("--lyapunov/--no-lyapunov", help="compute the largest Lyapunov exponent")]
+EarlyExit = Annotated[bool, typer.Option("--early-exit", help="stop trajectories settled on a periodic orbit and complete their features from the orbit (faster; see docs/architecture.md)")]
 
 
 def params_from(sigma: float | None, r: float | None, A: float | None, B: float | None):

@@ -19,6 +19,7 @@ def reproduce(
     grid: Annotated[Optional[int], typer.Option("--grid", help="cap every axis at N points (tests)")] = None,
     t_end: o.TEnd = 2000.0,
     preset: o.Preset = "default",
+    early_exit: o.EarlyExit = False,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="dask address or local:N")] = None,
     report: Annotated[Optional[Path], typer.Option("--report", help="write the reproduction report (Markdown) here")] = None,
     json: o.Json = False,
@@ -29,7 +30,7 @@ def reproduce(
     from ..paper import reproduce as run
 
     summary = run(out, quick=quick, only=only, grid=grid, t_end=t_end, preset=preset,
-                  scheduler=scheduler, progress=not json and sys.stderr.isatty(), report=report)
+                  early_exit=early_exit, scheduler=scheduler, progress=not json and sys.stderr.isatty(), report=report)
     if json:
         emit_json(summary)
     else:

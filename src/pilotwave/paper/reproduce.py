@@ -32,6 +32,7 @@ class Options:
     grid: int | None = None          # cap every axis at this many points (tests)
     t_end: float = 2000.0
     preset: str = "default"
+    early_exit: bool = False
     scheduler: str | None = None
     progress: bool = True
     chunk_size: int | None = None
@@ -54,6 +55,8 @@ def store_path(opts: Options, panel: MapPanel) -> Path:
         tag += f"-{opts.preset}"
     if opts.t_end != 2000.0:
         tag += f"-t{opts.t_end:g}"
+    if opts.early_exit:
+        tag += "-exit"
     return opts.out / STORE_DIR / f"{panel.store_name}-{tag}.zarr"
 
 
@@ -63,7 +66,7 @@ def run_map(panel: MapPanel, opts: Options) -> xr.Dataset:
 
     vary = {a.name: (a.start, a.stop, a.count(opts.quick, opts.grid)) for a in panel.axes}
     spec = make_spec(vary, model=panel.model, ic=panel.ic, t_end=opts.t_end, preset=opts.preset,
-                     **panel.fixed)
+                     early_exit=opts.early_exit, **panel.fixed)
     t0 = time.perf_counter()
     ds = run_sweep(spec, store=store_path(opts, panel), scheduler=opts.scheduler,
                    progress=opts.progress, chunk_size=opts.chunk_size)
@@ -275,7 +278,7 @@ BUILDERS = {"fig1": build_fig1, "fig2": build_fig2, "fig3": build_maps_and_traje
 def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = None,
               grid: int | None = None, t_end: float = 2000.0, preset: str = "default",
               scheduler: str | None = None, progress: bool = True,
-              report: str | Path | None = None) -> dict[str, object]:
+              report: str | Path | None = None, early_exit: bool = False) -> dict[str, object]:
     """Draw the paper's figures (``only``: a subset, e.g. ["fig5"]) into ``out``."""
     from ..plot import save
 
@@ -284,7 +287,7 @@ def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = 
         if name not in FIGURES:
             raise ParameterError("only", name, f"must be one of {', '.join(FIGURES)}")
     opts = Options(Path(out), quick=quick, grid=grid, t_end=t_end, preset=preset,
-                   scheduler=scheduler, progress=progress)
+                   scheduler=scheduler, progress=progress, early_exit=bool(early_exit))
     opts.out.mkdir(parents=True, exist_ok=True)
     written: dict[str, list[str]] = {}
     seconds: dict[str, float] = {}

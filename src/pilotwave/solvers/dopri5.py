@@ -147,6 +147,97 @@ def slope_root(r, lo, hi, i):
     return th
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def slope_roots(r, lo, hi, roots, signs):
+    """Roots of the slope of X (component 1) on [lo, hi]: sign changes on three
+    sub-intervals, each refined by ``slope_root``; ``signs`` holds the slope's sign before the
+    root (> 0: a maximum). Returns how many were found (0 to 3)."""
+    cnt = 0
+    a = lo
+    sa = dense_slope(r, a, 1)
+    for q in range(1, 4 if slope_may_vanish(r, 1) else 1):
+        b = lo + (hi - lo) * q / 3.0
+        sb = dense_slope(r, b, 1)
+        if (sa > 0.0 and sb <= 0.0) or (sa < 0.0 and sb >= 0.0):
+            roots[cnt] = slope_root(r, a, b, 1)
+            signs[cnt] = sa
+            cnt += 1
+        a = b
+        sa = sb
+    return cnt
+
+
+# Early exit (``exit_tol`` > 0): the last EXIT_RING maxima of X over the whole run are tested
+# for a period p <= EXIT_MAX_PERIOD (so at least EXIT_RING / p - 1 >= 5 returns agree), from
+# EXIT_FROM * t_window on.
+EXIT_RING = 64
+EXIT_MAX_PERIOD = 10
+EXIT_FROM = 0.5
+# No exit unless the maxima of X reach this: a trajectory still parked on a weakly unstable
+# trough oscillates at round-off amplitude, and relative to max(1, |X|) such oscillations look
+# periodic long before they grow (every unsteady orbit of this system has |X| ~ 0.1 or more).
+EXIT_MIN_AMPLITUDE = 0.1
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def last_return_close(dring, nd, p, tol):
+    """True when the newest maximum's state (components other than x) is within ``tol`` of the
+    one p maxima before it: a necessary condition of ``settled_period``, at O(n) cost."""
+    K = dring.shape[0]
+    a = dring[(nd - 1 - p) % K]
+    b = dring[(nd - 1) % K]
+    for c in range(2, dring.shape[1]):
+        if not abs(b[c] - a[c]) < tol * max(1.0, abs(a[c])):
+            return False
+    return True
+
+
+@nb.njit(cache=True, error_model="numpy")
+def settled_period(dring, nd, p, wavelength):
+    """Largest relative return distance of the last EXIT_RING maxima (rows (t, x, X, ...) of
+    the circular ``dring``, ``nd`` pushed so far) at period p: the state components other than
+    x against max(1, |component|), the return time of every pair against their mean, and (half
+    of) each x shift's distance from a whole number of potential wavelengths (when
+    ``wavelength`` is finite: a periodic orbit of the lattice moves by whole wavelengths, a
+    quasi-periodic one drifting against it does not) or else from the mean shift. Returns
+    (distance, mean period, mean x shift)."""
+    K = dring.shape[0]
+    w = dring.shape[1]
+    start = nd % K
+    m = K - p
+    T = 0.0
+    shift = 0.0
+    for i in range(m):
+        a = dring[(start + i) % K]
+        b = dring[(start + i + p) % K]
+        T += b[0] - a[0]
+        shift += b[1] - a[1]
+    T /= m
+    shift /= m
+    amp = 0.0
+    for i in range(K):
+        amp = max(amp, abs(dring[i, 2]))
+    if not amp >= EXIT_MIN_AMPLITUDE:
+        return np.inf, T, shift
+    dist = 0.0
+    for i in range(m):
+        a = dring[(start + i) % K]
+        b = dring[(start + i + p) % K]
+        for c in range(2, w):
+            dist = max(dist, abs(b[c] - a[c]) / max(1.0, abs(a[c])))
+        # x carries the integrator's error relative to |x| (large for runaway walkers): every
+        # shift is held to 2x the tolerance (a fifth of the classifier's return tolerance), as
+        # whole wavelengths when the potential is periodic (the classifier's own measure)
+        dx = b[1] - a[1]
+        if math.isfinite(wavelength):
+            d = dx / wavelength
+            dist = max(dist, 0.5 * abs(d - round(d)))
+        else:
+            dist = max(dist, 0.5 * abs(dx - shift) / max(1.0, abs(shift)))
+        dist = max(dist, abs((b[0] - a[0]) - T) / T)
+    return dist, T, shift
+
+
 @nb.njit(cache=True, error_model="numpy")
 def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
     """Hairer's starting step size (``hinit`` of dopri5.f)."""
@@ -180,13 +271,19 @@ def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
 
 @nb.njit(cache=True, error_model="numpy")
 def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
-                     with_lyapunov, samples, feats, ring, dim):
+                     with_lyapunov, samples, feats, ring, exit_tol, wavelength, dim):
     """Integrate ``y`` (in place, the final state) from t = 0 to ``t_end``.
 
     samples : (n_out, n) array filled with the state at t_i = i * dt_out (n_out may be 0)
     feats   : (N_FEATURES,) feature vector, see ``layout``
     ring    : (K, n + 1) ring buffer of the last K local maxima of X on the window, rows
               (t, y...) with x unwrapped; feats[N_MAXIMA] counts all maxima found
+    exit_tol: > 0 switches the early exit on (only without samples): once the last EXIT_RING
+              maxima repeat with period p to ``exit_tol`` (``settled_period``), one more period
+              is integrated for the orbit's extrema, and the window features are completed
+              from the periodic orbit (``complete_periodic``); feats[T_FINAL] is then the exit
+              time. 0: integrate to t_end (the results do not depend on this code)
+    wavelength: the potential's period 2 pi/B (inf: none), for the early exit's shift test
     dim     : ``dim_token(n)``: a tuple of n zeros, whose length is a compile-time constant so
               that every loop over the state is unrolled, or the empty tuple, for a state
               length known only at run time (one compiled kernel for all such lengths)
@@ -233,6 +330,22 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     n_ring = ring.shape[0]
     if n_ring > 0:
         ring[:, :] = np.nan
+    roots = np.empty(6)         # slope roots of X in a step: [0, 3) window part, [3, 6) before
+    signs = np.empty(6)
+    n_win = 0
+    detect = exit_tol > 0.0 and n_out == 0
+    dring = np.empty((EXIT_RING if detect else 0, n + 1))
+    nd = 0                      # maxima pushed into dring
+    confirming = False          # a period was found; integrating one more for its extrema
+    exited = False
+    c_T = 0.0                   # the orbit's period, x shift per period, maxima per period
+    c_shift = 0.0
+    c_p = 0
+    c_end = 0.0
+    c_vmin = np.inf             # extrema of X and of x - v t over the confirmation period
+    c_vmax = -np.inf
+    c_xmin = np.inf
+    c_xmax = -np.inf
 
     # window statistics
     vmin = np.inf
@@ -437,6 +550,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             i_ck += 1
             t_ck *= 2.0         # exactly layout.checkpoint_time(i_ck, t_end)
 
+        n_win = 0
         if t_new > t_window:
             th0 = 0.0
             if t < t_window:
@@ -459,31 +573,74 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             else:
                 max_abs_late = max(max_abs_late, abs(ynew[1]))
             # interior extrema of X: sign changes of the slope on 3 sub-intervals, skipped
-            # when the slope cannot vanish on [0, 1] (see ``slope_has_no_root``)
-            a = th0
-            sa = dense_slope(rc, a, 1)
-            for q in range(1, 4 if slope_may_vanish(rc, 1) else 1):
-                b = th0 + (1.0 - th0) * q / 3.0
-                sb = dense_slope(rc, b, 1)
-                if (sa > 0.0 and sb <= 0.0) or (sa < 0.0 and sb >= 0.0):
-                    th = slope_root(rc, a, b, 1)
-                    v = dense_value(rc, th, 1)
-                    vmin = min(vmin, v)
-                    vmax = max(vmax, v)
+            # when the slope cannot vanish on [0, 1] (see ``slope_may_vanish``)
+            n_win = slope_roots(rc, th0, 1.0, roots, signs)
+            for q in range(n_win):
+                th = roots[q]
+                v = dense_value(rc, th, 1)
+                vmin = min(vmin, v)
+                vmax = max(vmax, v)
+                te = t + th * h
+                if te <= t_half:
+                    max_abs_early = max(max_abs_early, abs(v))
+                else:
+                    max_abs_late = max(max_abs_late, abs(v))
+                if signs[q] > 0.0 and n_ring > 0:  # a maximum
+                    row = n_max % n_ring
+                    ring[row, 0] = te
+                    for i in range(n):
+                        ring[row, 1 + i] = dense_value(rc, th, i)
+                if signs[q] > 0.0:
+                    n_max += 1
+
+        if detect:
+            # maxima of the whole run into the detection ring (before the window: searched
+            # here; in the window: the roots found above), and the period test on them
+            n_pre = 0
+            if t < t_window:
+                n_pre = slope_roots(rc, 0.0, min(1.0, (t_window - t) / h), roots[3:], signs[3:])
+            for qq in range(n_pre + n_win):
+                q = qq + 3 if qq < n_pre else qq - n_pre      # in time order
+                th = roots[q]
+                v = dense_value(rc, th, 1)
+                if confirming:
+                    c_vmin = min(c_vmin, v)
+                    c_vmax = max(c_vmax, v)
+                if signs[q] > 0.0:
+                    row = nd % EXIT_RING
                     te = t + th * h
-                    if te <= t_half:
-                        max_abs_early = max(max_abs_early, abs(v))
-                    else:
-                        max_abs_late = max(max_abs_late, abs(v))
-                    if sa > 0.0 and n_ring > 0:  # a maximum
-                        row = n_max % n_ring
-                        ring[row, 0] = te
-                        for i in range(n):
-                            ring[row, 1 + i] = dense_value(rc, th, i)
-                    if sa > 0.0:
-                        n_max += 1
-                a = b
-                sa = sb
+                    dring[row, 0] = te
+                    for i in range(n):
+                        dring[row, 1 + i] = dense_value(rc, th, i)
+                    nd += 1
+                    if confirming:  # every maximum of the confirmation period must agree too
+                        dist, T_p, s_p = settled_period(dring, nd, c_p, wavelength)
+                        if not dist < exit_tol:
+                            confirming = False
+                            c_vmin = c_xmin = np.inf
+                            c_vmax = c_xmax = -np.inf
+                    elif nd >= EXIT_RING and te >= EXIT_FROM * t_window:
+                        for pp in range(1, EXIT_MAX_PERIOD + 1):
+                            if not last_return_close(dring, nd, pp, exit_tol):
+                                continue    # the cheap test first: chaotic orbits stop here
+                            dist, T_p, s_p = settled_period(dring, nd, pp, wavelength)
+                            if dist < exit_tol:
+                                confirming = True
+                                c_T = T_p
+                                c_shift = s_p
+                                c_p = pp
+                                c_end = te + T_p
+                                for k in range(pp):   # the orbit's maxima of X
+                                    c_vmax = max(c_vmax, dring[(nd - 1 - k) % EXIT_RING, 2])
+                                break
+            if confirming:
+                xt = ynew[0] - (c_shift / c_T) * t_new
+                c_xmin = min(c_xmin, xt)
+                c_xmax = max(c_xmax, xt)
+                c_vmin = min(c_vmin, ynew[1])
+                c_vmax = max(c_vmax, ynew[1])
+                if t_new >= c_end and not last:
+                    exited = True
 
         # ---- advance (FSAL) and renormalise the tangent vector
         for i in range(n):
@@ -509,7 +666,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
                     zv[i] *= inv
                     v1[i] *= inv
         t = t_new
-        if last:
+        if last or exited:
             done = True
         else:
             if last_rejected:
@@ -517,6 +674,13 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             last_rejected = False
             h = min(h_new, h_max)
 
+    if exited:
+        x_w, xmin, xmax, vmin, vmax, max_abs_early, max_abs_late, n_max, sum_win, cnt_win, \
+            sum_run, cnt_run = complete_periodic(
+                t, t_end, t_window, t_half, z[0], c_T, c_shift, c_p, c_vmin, c_vmax, c_xmin,
+                c_xmax, x_w, xmin, xmax, vmin, vmax, max_abs_early, max_abs_late, n_max,
+                sum_win, cnt_win, sum_run, cnt_run, n_grid - i_out, dt_out, i_out)
+        fill_ring(ring, n_max, dring, nd)
     for i in range(n):
         y[i] = z[i]
     feats[L.STATUS] = status
@@ -524,9 +688,10 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     feats[L.STEPS_REJECTED] = rejected
     feats[L.T_FINAL] = t
     feats[L.X_WINDOW_START] = x_w
-    feats[L.X_FINAL] = z[0]
-    span = t - t_window
-    feats[L.MEAN_VELOCITY] = (z[0] - x_w) / span if span > 0.0 else np.nan
+    x_end = z[0] + (c_shift / c_T) * (t_end - t) if exited else z[0]
+    feats[L.X_FINAL] = x_end
+    span = (t_end if exited else t) - t_window
+    feats[L.MEAN_VELOCITY] = (x_end - x_w) / span if span > 0.0 else np.nan
     feats[L.SAMPLE_MEAN_WINDOW] = sum_win / cnt_win if cnt_win > 0 else np.nan
     feats[L.SAMPLE_MEAN_RUN] = sum_run / cnt_run if cnt_run > 0 else np.nan
     feats[L.MAX_ABS_X] = max(abs(vmin), abs(vmax))
@@ -543,9 +708,65 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     return status
 
 
+@nb.njit(cache=True, error_model="numpy")
+def complete_periodic(ts, t_end, t_window, t_half, x_s, T, shift, p, c_vmin, c_vmax, c_xmin,
+                      c_xmax, x_w, xmin, xmax, vmin, vmax, max_abs_early, max_abs_late, n_max,
+                      sum_win, cnt_win, sum_run, cnt_run, n_rest, dt_out, i_out):
+    """Window features of a run stopped at ``ts`` on a periodic orbit, completed up to t_end.
+
+    The orbit: period T, x shift per period ``shift`` (velocity v = shift/T), p maxima per
+    period, extrema of X (c_vmin, c_vmax) and of x - v t (c_xmin, c_xmax) over its last period.
+    The part of the window after ``ts`` gets those extrema (x moved on by v), v as the mean of
+    X at every remaining sample, and p maxima per period.
+    """
+    v = shift / T
+    pabs = max(abs(c_vmin), abs(c_vmax))
+    if ts <= t_window:       # none of the window was integrated
+        x_w = x_s + v * (t_window - ts)
+        xmin = c_xmin + min(v * t_window, v * t_end)
+        xmax = c_xmax + max(v * t_window, v * t_end)
+        vmin = c_vmin
+        vmax = c_vmax
+        max_abs_early = pabs if t_window < t_half else 0.0
+        max_abs_late = pabs
+        n_max = int(round(p * (t_end - t_window) / T))
+    else:
+        xmin = min(xmin, c_xmin + min(v * ts, v * t_end))
+        xmax = max(xmax, c_xmax + max(v * ts, v * t_end))
+        vmin = min(vmin, c_vmin)
+        vmax = max(vmax, c_vmax)
+        if ts < t_half:
+            max_abs_early = max(max_abs_early, pabs)
+        max_abs_late = max(max_abs_late, pabs)
+        n_max = n_max + int(round(p * (t_end - ts) / T))
+    for k in range(n_rest):
+        if (i_out + k) * dt_out >= t_window:
+            sum_win += v
+            cnt_win += 1
+        sum_run += v
+        cnt_run += 1
+    return (x_w, xmin, xmax, vmin, vmax, max_abs_early, max_abs_late, n_max, sum_win,
+            cnt_win, sum_run, cnt_run)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def fill_ring(ring, n_max, dring, nd):
+    """The window ring, as the period test reads it for ``n_max`` maxima, from the last maxima
+    of the detection ring (the periodic orbit's)."""
+    K = ring.shape[0]
+    KD = dring.shape[0]
+    M = min(K, KD, nd, n_max)
+    ring[:, :] = np.nan
+    for i in range(M):
+        src = dring[(nd - M + i) % KD]
+        dst = (n_max - M + i) % K
+        for c in range(ring.shape[1]):
+            ring[dst, c] = src[c]
+
+
 @nb.njit(cache=True, parallel=True, error_model="numpy")
 def integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
-                           max_steps, with_lyapunov, FEATS, RINGS, dim):
+                           max_steps, with_lyapunov, FEATS, RINGS, exit_tol, WL, dim):
     """``integrate_kernel`` for every row of ``Y`` in a ``prange`` loop (``batch.integrate_batch``).
 
     It lives in this file, not in batch.py, because numba's cache only watches the source file
@@ -556,7 +777,8 @@ def integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, d
     for j in nb.prange(Y.shape[0]):
         samples = np.empty((0, n))
         integrate_kernel(rhs, jvp, Y[j], P[j], t_end, t_window, rtol, atol, H_MAX[j], dt_out,
-                         max_steps, with_lyapunov, samples, FEATS[j], RINGS[j], dim)
+                         max_steps, with_lyapunov, samples, FEATS[j], RINGS[j], exit_tol, WL[j],
+                         dim)
 
 
 # State lengths compiled with a constant dimension (the paper's two models). Every other length
@@ -580,7 +802,7 @@ def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_st
     stabilise_cache_identity(rhs)
     stabilise_cache_identity(jvp)
     return integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
-                            max_steps, with_lyapunov, samples, feats, ring,
+                            max_steps, with_lyapunov, samples, feats, ring, 0.0, np.inf,
                             dim_token(y.shape[0]))
 
 

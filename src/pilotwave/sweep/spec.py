@@ -263,14 +263,16 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
               ic: str = "stationary", perturbation: float = 0.0, t_end: float = DEFAULT_T_END,
               window: float = DEFAULT_WINDOW, dt_out: float = DEFAULT_DT_OUT,
               preset: str = "default", rtol: float | None = None, atol: float | None = None,
-              lyapunov: bool = True, thresholds: Thresholds | None = None) -> SweepSpec:
+              lyapunov: bool = True, thresholds: Thresholds | None = None,
+              early_exit: bool = False) -> SweepSpec:
     """Build and fully validate a sweep specification.
 
     ``vary``: a list of ``--vary`` strings (``"A=0:2:201"``, ``"B=1,2,3"``) or ``Axis`` objects,
     or a mapping name -> ``"START:STOP:N"`` | ``"v1,v2"`` | ``(start, stop, n)`` | list/array of
     values. The other keywords are the fixed values (sigma, r, A, B required unless swept; x0, X0
     only with ``ic="custom"``, which needs X0 fixed or swept; x0 defaults to pi/B per point) and
-    the run settings (``preset``, overridden by ``rtol``/``atol``).
+    the run settings (``preset``, overridden by ``rtol``/``atol``; ``early_exit`` stops settled
+    periodic orbits, see ``RunConfig``).
     """
     if isinstance(vary, (str, Axis)):
         vary = [vary]
@@ -309,13 +311,15 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
         raise ParameterError("X0", None, "is required with --ic custom: give --X0 VALUE or --vary X0=...")
 
     settings = resolve_settings(preset, rtol, atol)
-    if not isinstance(lyapunov, (bool, np.bool_)):
-        raise ParameterError("lyapunov", lyapunov, "must be True or False")
+    for name, flag in (("lyapunov", lyapunov), ("early_exit", early_exit)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise ParameterError(name, flag, "must be True or False")
     # floats throughout, so that the canonical JSON does not depend on 300 vs 300.0
     config = RunConfig(model=model, ic=ic, perturbation=check_finite("perturbation", perturbation),
                        t_end=check_finite("t_end", t_end), window=check_finite("window", window),
                        dt_out=check_finite("dt_out", dt_out), settings=settings,
-                       lyapunov=bool(lyapunov), thresholds=thresholds or Thresholds())
+                       lyapunov=bool(lyapunov), thresholds=thresholds or Thresholds(),
+                       early_exit=bool(early_exit))
     spec = SweepSpec(axes=tuple(axes), fixed=dict(sorted(fixed.items())), config=config)
     check_points(spec)
     return spec
