@@ -336,6 +336,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     detect = exit_tol > 0.0 and n_out == 0
     dring = np.empty((EXIT_RING if detect else 0, n + 1))
     nd = 0                      # maxima pushed into dring
+    nd_big = -EXIT_RING         # index of the last of them with |X| >= EXIT_MIN_AMPLITUDE
     confirming = False          # a period was found; integrating one more for its extrema
     exited = False
     c_T = 0.0                   # the orbit's period, x shift per period, maxima per period
@@ -597,7 +598,10 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             # maxima of the whole run into the detection ring (before the window: searched
             # here; in the window: the roots found above), and the period test on them
             n_pre = 0
-            if t < t_window:
+            # (a step that ends and starts with |X| far below the exit amplitude holds no
+            # maximum that matters: a particle at rest costs no search)
+            if t < t_window and (abs(z[1]) >= 0.1 * EXIT_MIN_AMPLITUDE
+                                 or abs(ynew[1]) >= 0.1 * EXIT_MIN_AMPLITUDE):
                 n_pre = slope_roots(rc, 0.0, min(1.0, (t_window - t) / h), roots[3:], signs[3:])
             for qq in range(n_pre + n_win):
                 q = qq + 3 if qq < n_pre else qq - n_pre      # in time order
@@ -612,8 +616,12 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
                     dring[row, 0] = te
                     for i in range(n):
                         dring[row, 1 + i] = dense_value(rc, th, i)
+                    if abs(dring[row, 2]) >= EXIT_MIN_AMPLITUDE:
+                        nd_big = nd
                     nd += 1
-                    if confirming:  # every maximum of the confirmation period must agree too
+                    if nd - nd_big > EXIT_RING:
+                        pass        # all of the ring at rest-level amplitude: nothing to test
+                    elif confirming:  # every maximum of the confirmation period must agree too
                         dist, T_p, s_p = settled_period(dring, nd, c_p, wavelength)
                         if not dist < exit_tol:
                             confirming = False
