@@ -214,11 +214,6 @@ def settled_period(dring, nd, p, wavelength):
         shift += b[1] - a[1]
     T /= m
     shift /= m
-    amp = 0.0
-    for i in range(K):
-        amp = max(amp, abs(dring[i, 2]))
-    if not amp >= EXIT_MIN_AMPLITUDE:
-        return np.inf, T, shift
     dist = 0.0
     for i in range(m):
         a = dring[(start + i) % K]
@@ -620,7 +615,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
                         nd_big = nd
                     nd += 1
                     if nd - nd_big > EXIT_RING:
-                        pass        # all of the ring at rest-level amplitude: nothing to test
+                        pass        # no maximum of the ring reaches EXIT_MIN_AMPLITUDE: no test
                     elif confirming:  # every maximum of the confirmation period must agree too
                         dist, T_p, s_p = settled_period(dring, nd, c_p, wavelength)
                         if not dist < exit_tol:
