@@ -10,8 +10,7 @@ import typer
 
 from ..errors import ParameterError
 from .app import app, emit_json
-
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+from .inputs import check_figure_path, open_sweep_store
 
 
 @app.command()
@@ -27,19 +26,14 @@ def ensemble(
 ) -> None:
     """Bounded fraction, MSD growth exponent and mean speed over the realisations of a sweep."""
     from ..model.disorder import ensemble_summary
-    from ..plot import open_sweep, save
+    from ..plot import save
     from ..plot.ensemble import localisation_figure
 
     if not (math.isfinite(fit_from) and 0.0 < fit_from < 1.0):
         raise ParameterError("fit-from", fit_from, "must be in (0, 1)")
-    if plot is not None and plot.suffix not in FIGURE_SUFFIXES:
-        raise ParameterError("plot", str(plot), f"must end in one of {', '.join(FIGURE_SUFFIXES)}")
-    if not store.exists():
-        raise ParameterError("store", str(store), "does not exist")
-    try:
-        ds = open_sweep(store)
-    except Exception as exc:  # not a Zarr store, or not a pilotwave sweep
-        raise ParameterError("store", str(store), f"is not a readable sweep store ({exc})") from None
+    if plot is not None:
+        check_figure_path("plot", plot)
+    ds = open_sweep_store(store)
     summ = ensemble_summary(ds, over=over, fit_from=fit_from)
     rows = summ[["bounded_fraction", "alpha", "speed", "n_realisations"]].to_dataframe() \
         if summ["bounded_fraction"].ndim else None

@@ -9,9 +9,9 @@ import typer
 
 from ..errors import ParameterError
 from .app import app
+from .inputs import check_figure_path, open_sweep_store
 
 KINDS = ("behavior", "velocity", "bifurcation")
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 @app.command()
@@ -22,18 +22,12 @@ def plot(
     normalise: Annotated[bool, typer.Option("--normalise", help="divide |<X>| by sqrt(r-1)")] = False,
 ) -> None:
     """Draw a behaviour map, an |<X>| map or a bifurcation diagram of a sweep store."""
-    from ..plot import map_figure, open_sweep, save
+    from ..plot import map_figure, save
 
     if kind not in KINDS:
         raise ParameterError("kind", kind, f"must be one of {', '.join(KINDS)}")
-    if out.suffix not in FIGURE_SUFFIXES:
-        raise ParameterError("out", str(out), f"must end in one of {', '.join(FIGURE_SUFFIXES)}")
-    if not store.exists():
-        raise ParameterError("store", str(store), "does not exist")
-    try:
-        ds = open_sweep(store)
-    except Exception as exc:  # not a Zarr store, or not a pilotwave sweep
-        raise ParameterError("store", str(store), f"is not a readable sweep store ({exc})") from None
+    check_figure_path("out", out)
+    ds = open_sweep_store(store)
     try:
         fig = map_figure(ds, kind=kind, **({"normalise": True} if normalise else {}))
     except ValueError as exc:
