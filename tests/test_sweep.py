@@ -268,7 +268,10 @@ def test_one_and_three_dimensional_sweeps():
     out = evaluate_points({"sigma": S.ravel(), "r": R.ravel(), "A": A.ravel(),
                            "B": np.full(S.size, 1.0)}, spec.config)
     assert ds.behavior.values.ravel().tobytes() == out["behavior"].tobytes()
-    assert np.isnan(ds.lyapunov.values).all()
+    # no exponent where the class did not need one (periodic or at rest)
+    lyap = ds.lyapunov.values.ravel()
+    decided = (ds.maxima_per_period.values.ravel() > 0) | (ds.behavior.values.ravel() == 0)
+    assert np.isnan(lyap[decided]).all() and decided.any()
 
 
 def test_fast_region_write_is_byte_identical_to_xarray_region_write(tmp_path, reference):
@@ -522,7 +525,7 @@ MEMORY_SCRIPT = textwrap.dedent("""
     from pilotwave.sweep import make_spec, run_sweep_report
 
     def spec(n):
-        return make_spec([f"A=0:1:{n}", f"B=1:2:{n}"], sigma=10, r=10, t_end=1.0, dt_out=0.1,
+        return make_spec([f"A=0:1:{n}", f"B=1:2:{n}"], sigma=10, r=10, t_end=1.0, dt_out=0.05,
                          lyapunov=False)
 
     def status(key):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 class ParameterError(ValueError):
     """Invalid input. The message names the parameter and the allowed range.
@@ -22,7 +24,10 @@ class ParameterError(ValueError):
 
 
 def check_finite(name: str, value: float) -> float:
-    """Return ``value`` as a float, or raise if it is not a finite number."""
+    """Return ``value`` as a float, or raise if it is not a finite number (a bool or a string
+    is not a number here, though Python's ``float`` would take ``True`` or ``"10"``)."""
+    if isinstance(value, (bool, str, bytes, np.bool_)):
+        raise ParameterError(name, value, "must be a finite number")
     try:
         v = float(value)
     except (TypeError, ValueError):

@@ -166,7 +166,11 @@ _LINEARISATIONS = {
 
 
 def _linearisation(model: str | Model) -> _Linearisation:
-    return _LINEARISATIONS[get_model(model).name]
+    name = get_model(model).name
+    if name not in _LINEARISATIONS:
+        raise ParameterError("model", name, "linear stability is implemented for the paper's "
+                             f"models only: {', '.join(_LINEARISATIONS)}")
+    return _LINEARISATIONS[name]
 
 
 # --------------------------------------------------------------------------------------------

@@ -60,6 +60,12 @@ class Thresholds:
     # A non-periodic, non-chaotic (quasi-periodic) orbit that moves more than this many
     # wavelengths on the window is a runaway walker, otherwise a back-and-forth walker.
     runaway_wavelengths: float = 4.0
+    # ... or whose time-mean velocity on the window exceeds this fraction of max |X|: the
+    # motion is then mostly one way (a back-and-forth walker's mean velocity over a window of
+    # several oscillations is ~ 0). This decides short windows, over which even a free walker
+    # crosses fewer than runaway_wavelengths wavelengths; over the default window (1000 time
+    # units) such a walker has moved far more than 4 wavelengths anyway.
+    runaway_mean_speed: float = 0.5
     # |mean velocity| of a free (B = 0 or no oscillation) walker that counts as a net drift.
     drift_velocity: float = 1e-3
     # late/early ratio of max |X| below which the motion is still decaying (a long transient).
@@ -114,8 +120,9 @@ def classify(f: dict[str, np.ndarray], thresholds: Thresholds = Thresholds()) ->
     flags[few] |= Flag.few_maxima
     quasi = aper & ~steady & has_lyap & ~chaotic
     flags[quasi] |= Flag.quasi_periodic
-    beh[quasi] = np.where(moved_wl[quasi] > th.runaway_wavelengths, Behavior.runaway,
-                          Behavior.back_and_forth)
+    one_way = np.abs(g["mean_velocity"]) > th.runaway_mean_speed * g["max_abs_X"]
+    beh[quasi] = np.where((moved_wl > th.runaway_wavelengths)[quasi] | one_way[quasi],
+                          Behavior.runaway, Behavior.back_and_forth)
     flags[aper & ~steady & ~has_lyap] |= Flag.unconfirmed
 
     # transients

@@ -12,7 +12,7 @@ from ..model import InitialCondition, Model, Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_RING, DEFAULT_T_END, DEFAULT_WINDOW, check_times, run_batch
 from ..solvers import layout as L
 from ..solvers.presets import SolverSettings, max_step_for, resolve_settings
-from .classify import Thresholds, classify
+from .classify import Flag, Thresholds, classify
 from .periodicity import period_test_batch, return_tolerance, wavelength_of
 
 SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
@@ -49,6 +49,12 @@ OUTPUTS: dict[str, str] = {
 }
 
 
+# the analysis window must span at least this many output intervals (the sample means, the
+# x range and the period test need a few samples and maxima; with one sample every trajectory
+# would look stationary)
+MIN_WINDOW_SAMPLES = 10
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Everything about a run except the swept/fixed physical quantities."""
@@ -70,6 +76,11 @@ class RunConfig:
         get_model(self.model)
         InitialCondition(kind=self.ic, X0=0.0 if self.ic == "custom" else None)
         check_times(self.t_end, self.dt_out, self.window)
+        if (1.0 - self.window) * self.t_end < MIN_WINDOW_SAMPLES * self.dt_out:
+            raise ParameterError("window", self.window, f"leaves (1 - window) * t_end = "
+                                 f"{(1.0 - self.window) * self.t_end:.3g} for the analysis, less "
+                                 f"than {MIN_WINDOW_SAMPLES} output intervals dt_out = "
+                                 f"{self.dt_out:g}: too short to classify")
 
     @property
     def t_window(self) -> float:
@@ -162,13 +173,31 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
 
     ``points`` maps names among A, B, sigma, r, x0, X0 (and, with a disordered model, seed and
     strength) to arrays of length N (or scalars).
+
+    With ``config.lyapunov`` False the variational equations are skipped, and only the
+    trajectories that the period test leaves undecided (not at rest, not periodic, not a steady
+    walker: the class then rests on the Lyapunov exponent) are integrated again with them. The
+    step sequence does not depend on the variational equations, so the classes are those of a
+    run with the exponent everywhere; only periodic and resting points get no exponent (NaN).
     """
     model, P, Y0, H, cols = prepare(points, config)
-    res = run_batch(model, P, Y0, H, t_end=config.t_end, t_window=config.t_window,
-                    settings=config.settings, dt_out=config.dt_out, lyapunov=config.lyapunov,
-                    ring_size=DEFAULT_RING, exit_tol=exit_tolerance(config),
-                    wavelengths=wavelength_of(cols["B"]))
-    return features_from_batch(res, cols["B"], config, model.dim)
+    B = cols["B"]
+
+    def run(rows: np.ndarray | slice, lyapunov: bool) -> dict[str, np.ndarray]:
+        res = run_batch(model, P[rows], Y0[rows], H[rows], t_end=config.t_end,
+                        t_window=config.t_window, settings=config.settings,
+                        dt_out=config.dt_out, lyapunov=lyapunov, ring_size=DEFAULT_RING,
+                        exit_tol=exit_tolerance(config), wavelengths=wavelength_of(B[rows]))
+        return features_from_batch(res, B[rows], config, model.dim)
+
+    out = run(slice(None), config.lyapunov)
+    if not config.lyapunov:
+        undecided = np.flatnonzero(((out["flags"] & Flag.unconfirmed) != 0) & (out["status"] == 0))
+        if undecided.size:
+            again = run(undecided, True)
+            for name, values in again.items():
+                out[name][undecided] = values
+    return out
 
 
 def exit_tolerance(config: RunConfig) -> float:

@@ -21,11 +21,17 @@ def animate(
     frames: Annotated[int, typer.Option("--frames", help="number of frames")] = 200,
     fps: Annotated[int, typer.Option("--fps", help="frames per second")] = 20,
     preset: o.Preset = "default",
+    model: Annotated[str, typer.Option("--model", help="full (eq. 3): the only model whose state holds the wave field")] = "full",
 ) -> None:
     """Animate x_d(t) and the wave field h(x, t) (full model, W = cos)."""
+    from ..errors import ParameterError
+    from ..model import get_model
     from ..plot.animate import animate as run
     from ..simulation import as_ic, simulate
 
+    if get_model(model).name != "full":
+        raise ParameterError("model", model, "animate draws the wave field h(x, t), which only the "
+                             "full model's state (x, X, Y, Z) determines")
     params = o.params_from(sigma, r, A, B)
     ds = simulate(params, as_ic(ic, x0, X0, perturbation), t_end=t_end, dt_out=min(0.05, t_end / 10),
                   preset=preset)

@@ -23,16 +23,30 @@ def _root() -> None:
 
 
 def emit_json(obj: dict[str, Any]) -> None:
-    """Print exactly one JSON object on stdout (the --json contract of DESIGN Sec. 6)."""
-    sys.stdout.write(json.dumps(obj, allow_nan=True, default=_jsonable) + "\n")
+    """Print exactly one JSON object on stdout (the --json contract of DESIGN Sec. 6).
+
+    Strict JSON: a non-finite number (no period, no exponent, a diverged run) is ``null``, as
+    ``json.loads`` of any language expects, never the bare ``NaN``/``Infinity`` of Python."""
+    sys.stdout.write(json.dumps(strict_json(obj), allow_nan=False) + "\n")
     sys.stdout.flush()
 
 
-def _jsonable(o: Any) -> Any:
+def strict_json(o: Any) -> Any:
+    """``o`` with numpy scalars and arrays as Python values and non-finite floats as None."""
+    import math
+
     import numpy as np
 
-    if isinstance(o, np.generic):
-        return o.item()
+    if isinstance(o, dict):
+        return {k: strict_json(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [strict_json(v) for v in o]
     if isinstance(o, np.ndarray):
-        return o.tolist()
+        return strict_json(o.tolist())
+    if isinstance(o, np.generic):
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    if o is None or isinstance(o, (str, int, float, bool)):
+        return o
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")

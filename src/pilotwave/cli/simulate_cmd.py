@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
 
 import typer
 
-from ..errors import ParameterError
 from . import options as o
 from .app import app, emit_json
-
-OUT_SUFFIXES = (".nc", ".csv", ".zarr")
+from .inputs import check_figure_path, check_samples_path
 
 
 @app.command()
@@ -23,26 +20,19 @@ def simulate(
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
     preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
     max_step: o.MaxStep = None,
-    out: Annotated[Optional[Path], typer.Option("--out", help="write samples: .nc, .csv or .zarr")] = None,
-    plot: Annotated[Optional[Path], typer.Option("--plot", help="write a space-time + velocity figure (.png/.pdf)")] = None,
+    out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
 ) -> None:
     """Integrate one trajectory (paper eq. 3 or 9) and write samples or a figure."""
     from ..simulation import as_ic, trajectory
 
-    if out is not None and out.suffix not in OUT_SUFFIXES:
-        raise ParameterError("out", str(out), f"must end in one of {', '.join(OUT_SUFFIXES)}")
+    check_outputs(out, overwrite, plot)
     params = o.params_from(sigma, r, A, B)
     model = o.model_spec(model, wave, modes, decay, disorder, seed)
     tr = trajectory(params, as_ic(ic, x0, X0, perturbation), model=model, t_end=t_end,
                     dt_out=dt_out, preset=preset, rtol=rtol, atol=atol, max_step=max_step)
     ds = tr.to_dataset()
-    if out is not None:
-        write_samples(ds, out)
-    if plot is not None:
-        from ..plot import save, trajectory_panel
-
-        save(trajectory_panel(ds[["x", tr.model.variables[1]]]), plot)
+    write_outputs(ds, tr.model.variables, out, plot)
     summary = {
         "steps_accepted": int(tr.feature("steps_accepted")),
         "steps_rejected": int(tr.feature("steps_rejected")),
@@ -64,8 +54,27 @@ def simulate(
                    + ", ".join(f"{v}={x:.6g}" for v, x in zip(tr.model.variables, tr.final_state)))
 
 
+def check_outputs(out: Path | None, overwrite: bool, plot: Path | None) -> None:
+    """Refuse bad --out/--plot paths before anything is integrated."""
+    if out is not None:
+        check_samples_path("out", out, overwrite)
+    if plot is not None:
+        check_figure_path("plot", plot)
+
+
+def write_outputs(ds, variables, out: Path | None, plot: Path | None) -> None:
+    """The samples ``ds`` to ``out`` and the space-time + velocity figure to ``plot``."""
+    if out is not None:
+        write_samples(ds, out)
+    if plot is not None:
+        from ..plot import save, trajectory_panel
+
+        save(trajectory_panel(ds[["x", variables[1]]]), plot)
+
+
 def write_samples(ds, out: Path) -> None:
-    """Samples to NetCDF-4 (h5netcdf), CSV (one column per variable) or Zarr v3."""
+    """Samples to NetCDF-4 (h5netcdf), CSV (one column per variable) or Zarr v3 (``out`` was
+    checked by ``check_samples_path``: new, or a file/Zarr store the user asked to replace)."""
     out.parent.mkdir(parents=True, exist_ok=True)
     if out.suffix == ".nc":
         ds.to_netcdf(out, engine="h5netcdf")
@@ -83,28 +92,29 @@ def classify(
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
     preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
-    window: o.Window = 0.5, lyapunov: o.Lyapunov = True,
-    plot: Annotated[Optional[Path], typer.Option("--plot", help="write the trajectory figure")] = None,
+    max_step: o.MaxStep = None, window: o.Window = 0.5, lyapunov: o.Lyapunov = True,
+    out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
 ) -> None:
     """Classify the long-time behaviour of one trajectory (paper Sec. IV)."""
     from ..analysis import RunConfig, classify_point
-    from ..simulation import as_ic
+    from ..simulation import as_ic, trajectory
     from ..solvers import resolve_settings
 
+    check_outputs(out, overwrite, plot)
     params = o.params_from(sigma, r, A, B)
     model = o.model_spec(model, wave, modes, decay, disorder, seed)
     init = as_ic(ic, x0, X0, perturbation)
     cfg = RunConfig(model=model, ic=init.kind, perturbation=perturbation, t_end=t_end,
-                    window=window, dt_out=dt_out, settings=resolve_settings(preset, rtol, atol),
-                    lyapunov=lyapunov)
+                    window=window, dt_out=dt_out,
+                    settings=resolve_settings(preset, rtol, atol, max_step), lyapunov=lyapunov)
     res = classify_point(params, init, cfg)
-    if plot is not None:
-        from ..plot import save, trajectory_panel
-        from ..simulation import simulate as run
-
-        save(trajectory_panel(run(params, init, model=model, t_end=t_end, dt_out=dt_out,
-                                  preset=preset, rtol=rtol, atol=atol)), plot)
+    if out is not None or plot is not None:
+        tr = trajectory(params, init, model=model, t_end=t_end, dt_out=dt_out, preset=preset,
+                        rtol=rtol, atol=atol, max_step=max_step)
+        write_outputs(tr.to_dataset(), tr.model.variables, out, plot)
+    res["out"] = None if out is None else str(out)
+    res["plot"] = None if plot is None else str(plot)
     if json:
         emit_json(res)
     else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
@@ -27,8 +28,8 @@ def sweep(
     ic: o.IC = "stationary", perturbation: o.Perturbation = 0.0,
     t_end: o.TEnd = DEFAULT_T_END, dt_out: o.DtOut = DEFAULT_DT_OUT,
     window: o.Window = DEFAULT_WINDOW, preset: o.Preset = "default",
-    rtol: o.Rtol = None, atol: o.Atol = None, lyapunov: o.Lyapunov = True,
-    early_exit: o.EarlyExit = False,
+    rtol: o.Rtol = None, atol: o.Atol = None, max_step: o.MaxStep = None,
+    lyapunov: o.Lyapunov = True, early_exit: o.EarlyExit = False,
     chunk_size: Annotated[Optional[int], typer.Option("--chunk-size", help="Points per chunk (default 1024; a resumed store keeps its own).")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="local:N (a LocalCluster of N processes) or a dask address tcp://HOST:PORT; default: this machine's cores.")] = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a store that holds another sweep.")] = False,
@@ -39,6 +40,9 @@ def sweep(
     Rerunning the same command resumes an interrupted sweep (only missing chunks are computed).
     """
     from ..sweep import SweepInterrupted, make_spec, run_sweep_report
+    from .inputs import check_store_path
+
+    check_store_path(Path(store))
 
     swept = {v.partition("=")[0].strip() for v in vary}
     if seed is not None and "seed" in swept:
@@ -48,7 +52,8 @@ def sweep(
     model = o.model_spec(model, wave, modes, decay, disorder, seed)
     spec = make_spec(vary, sigma=sigma, r=r, A=A, B=B, x0=x0, X0=X0, model=model, ic=ic,
                      perturbation=perturbation, t_end=t_end, window=window, dt_out=dt_out,
-                     preset=preset, rtol=rtol, atol=atol, lyapunov=lyapunov, early_exit=early_exit)
+                     preset=preset, rtol=rtol, atol=atol, max_step=max_step, lyapunov=lyapunov,
+                     early_exit=early_exit)
     try:
         report = run_sweep_report(spec, store, chunk_size=chunk_size, scheduler=scheduler,
                                   progress=not as_json, overwrite=overwrite)

@@ -46,11 +46,14 @@ class Options:
 
     @property
     def resolution(self) -> str:
+        """``quick``, ``full`` or ``gridN`` (every axis capped at N points)."""
+        if self.grid is not None:
+            return f"grid{self.grid}"
         return "quick" if self.quick else "full"
 
 
 def store_path(opts: Options, panel: MapPanel) -> Path:
-    tag = opts.resolution if opts.grid is None else f"grid{opts.grid}"
+    tag = opts.resolution
     if opts.preset != "default":   # stores of another preset live beside, not in the way
         tag += f"-{opts.preset}"
     if opts.t_end != 2000.0:

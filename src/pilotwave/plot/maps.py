@@ -47,7 +47,7 @@ FREE_WALKER_STYLE = dict(color="k", lw=1.2, ls="-")
 def open_sweep(path: str | os.PathLike[str]) -> xr.Dataset:
     """Open a stored sweep (Zarr directory, or NetCDF file) for plotting."""
     path = os.fspath(path)
-    if path.endswith((".nc", ".nc4", ".netcdf")):
+    if os.path.isfile(path) and path.endswith((".nc", ".nc4", ".netcdf")):
         return xr.open_dataset(path)
     from ..sweep import open_store
 

@@ -70,7 +70,7 @@ def warm_up(config: RunConfig, points: dict[str, np.ndarray]) -> None:
     """Compile the kernels for ``config``'s model on one short trajectory (numba JIT)."""
     one = {k: v[:1] for k, v in points.items()}
     t_end = min(config.t_end, 1.0)
-    compute_chunk(one, replace(config, t_end=t_end, dt_out=min(config.dt_out, t_end)))
+    compute_chunk(one, replace(config, t_end=t_end, dt_out=min(config.dt_out, t_end / 100)))
 
 
 def first_point(spec: SweepSpec) -> dict[str, np.ndarray]:

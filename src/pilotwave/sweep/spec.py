@@ -88,6 +88,9 @@ def linspace_axis(name: str, start: float, stop: float, n: int, *, text: str | N
         raise ParameterError("--vary", what, f"N = {n} must be >= 1")
     if n > MAX_AXIS_LENGTH:
         raise ParameterError("--vary", what, f"N = {n} must be <= {MAX_AXIS_LENGTH}")
+    if n > 1 and start == stop:
+        raise ParameterError("--vary", what, f"START = STOP gives {n} copies of one point "
+                             "(use N = 1 or a wider range)")
     return Axis(name, np.linspace(start, stop, n), linspace=(start, stop, n))
 
 
@@ -101,6 +104,8 @@ def values_axis(name: str, values: Sequence[float] | np.ndarray, *, text: str | 
     if arr.size > MAX_AXIS_LENGTH:
         raise ParameterError("--vary", what, f"more than {MAX_AXIS_LENGTH} values")
     out = np.array([_finite("value", v, what) for v in arr], dtype=np.float64)
+    if np.unique(out).size < out.size:
+        raise ParameterError("--vary", what, "a value is given twice (each grid point once)")
     return Axis(name, out)
 
 
@@ -264,14 +269,14 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
               window: float = DEFAULT_WINDOW, dt_out: float = DEFAULT_DT_OUT,
               preset: str = "default", rtol: float | None = None, atol: float | None = None,
               lyapunov: bool = True, thresholds: Thresholds | None = None,
-              early_exit: bool = False) -> SweepSpec:
+              early_exit: bool = False, max_step: float | None = None) -> SweepSpec:
     """Build and fully validate a sweep specification.
 
     ``vary``: a list of ``--vary`` strings (``"A=0:2:201"``, ``"B=1,2,3"``) or ``Axis`` objects,
     or a mapping name -> ``"START:STOP:N"`` | ``"v1,v2"`` | ``(start, stop, n)`` | list/array of
     values. The other keywords are the fixed values (sigma, r, A, B required unless swept; x0, X0
     only with ``ic="custom"``, which needs X0 fixed or swept; x0 defaults to pi/B per point) and
-    the run settings (``preset``, overridden by ``rtol``/``atol``; ``early_exit`` stops settled
+    the run settings (``preset``, overridden by ``rtol``/``atol``/``max_step``; ``early_exit`` stops settled
     periodic orbits, see ``RunConfig``).
     """
     if isinstance(vary, (str, Axis)):
@@ -310,7 +315,7 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
     if ic == "custom" and "X0" not in seen and "X0" not in fixed:
         raise ParameterError("X0", None, "is required with --ic custom: give --X0 VALUE or --vary X0=...")
 
-    settings = resolve_settings(preset, rtol, atol)
+    settings = resolve_settings(preset, rtol, atol, max_step)
     for name, flag in (("lyapunov", lyapunov), ("early_exit", early_exit)):
         if not isinstance(flag, (bool, np.bool_)):
             raise ParameterError(name, flag, "must be True or False")

@@ -1,0 +1,181 @@
+"""The command-line contract (DESIGN Sec. 6) at its edges: bad paths and values are one-line
+exit-2 errors, outputs are never replaced silently, --json is strict JSON, and switching the
+Lyapunov exponent off never changes a class."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pilotwave.analysis import Flag, RunConfig, Thresholds, classify, evaluate_points
+from pilotwave.cli import main
+from pilotwave.errors import ParameterError
+from pilotwave.model import Params
+from pilotwave.paper.reproduce import Options
+
+PARAMS = ["--sigma", "10", "--r", "10", "--A", "1", "--B", "5"]
+
+
+def cli(args, capsys) -> tuple[int, str, str]:
+    """Run ``pilotwave ARGS`` in this process; returns (exit code, stdout, stderr)."""
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+def refused(args, capsys, *words: str) -> str:
+    """Assert ``args`` exits 2 with one stderr line containing ``words``; returns the line."""
+    rc, out, err = cli(args, capsys)
+    assert rc == 2, (rc, out, err)
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    for w in words:
+        assert w in err, (w, err)
+    return err
+
+
+def strict_loads(text: str) -> dict:
+    """json.loads that refuses NaN/Infinity (what a non-Python client sees)."""
+    def no_constant(c):
+        raise ValueError(f"non-standard JSON constant {c}")
+    return json.loads(text, parse_constant=no_constant)
+
+
+def test_no_lyapunov_keeps_every_class_and_only_drops_unneeded_exponents() -> None:
+    # periodic (3d, 4a), irregular (3f, 4b), stationary (below r_c) and a departing point
+    pts = {"A": np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0]),
+           "B": np.array([5.0, 5.0, 5.0, 5.0, 5.0, 0.5]),
+           "sigma": np.array([8.0, 10.0, 4.5, 10.0, 10.0, 10.0]),
+           "r": np.array([15.0, 10.0, 19.5, 40.0, 3.0, 10.0])}
+    on = evaluate_points(pts, RunConfig(t_end=400.0))
+    off = evaluate_points(pts, RunConfig(t_end=400.0, lyapunov=False))
+    assert np.array_equal(on["behavior"], off["behavior"])
+    assert np.array_equal(on["flags"], off["flags"] & ~np.int16(Flag.lyapunov_disagrees))
+    rerun = np.isfinite(off["lyapunov"])
+    assert rerun.any() and not rerun.all()        # some needed the exponent, some did not
+    assert np.array_equal(on["lyapunov"][rerun], off["lyapunov"][rerun])
+    # every point that got no exponent was decided without one: periodic or at rest
+    assert np.all((off["maxima_per_period"][~rerun] > 0) | (off["behavior"][~rerun] == 0))
+    for name in ("mean_velocity", "x_range", "steps_accepted", "n_maxima"):
+        assert np.array_equal(on[name], off[name], equal_nan=True), name
+
+
+def test_json_is_strict_with_null_for_missing_numbers(capsys) -> None:
+    rc, out, _ = cli(["classify", "--sigma", "4.5", "--r", "19.5", "--A", "1", "--B", "5",
+                      "--t-end", "200", "--json"], capsys)
+    assert rc in (0, None)
+    d = strict_loads(out)
+    assert d["behavior"] == "irregular" and d["period"] is None
+    assert d["wavelengths_per_period"] is None and d["lyapunov"] > 0.02
+
+
+def test_simulate_out_never_replaces_silently(tmp_path, capsys) -> None:
+    store = tmp_path / "s.zarr"
+    rc, _, _ = cli(["sweep", "--vary", "A=0:1:2", "--B", "5", "--sigma", "10", "--r", "10",
+                    "--t-end", "20", "--store", store, "--json"], capsys)
+    assert rc in (0, None)
+    before = sorted(p.name for p in store.iterdir())
+    for extra in ([], ["--overwrite"]):
+        refused(["simulate", *PARAMS, "--t-end", "20", "--out", store, *extra], capsys,
+                "sweep store")
+    assert sorted(p.name for p in store.iterdir()) == before
+    plain = tmp_path / "d.zarr"
+    plain.mkdir()
+    (plain / "keep.txt").write_text("mine")
+    refused(["simulate", *PARAMS, "--t-end", "20", "--out", plain, "--overwrite"], capsys,
+            "not a Zarr store")
+    assert (plain / "keep.txt").read_text() == "mine"
+
+    nc = tmp_path / "t.nc"
+    rc, _, _ = cli(["simulate", *PARAMS, "--t-end", "20", "--out", nc], capsys)
+    assert rc in (0, None) and nc.stat().st_size > 0
+    refused(["simulate", *PARAMS, "--t-end", "20", "--out", nc], capsys, "--overwrite")
+    rc, _, _ = cli(["simulate", *PARAMS, "--t-end", "30", "--out", nc, "--overwrite"], capsys)
+    assert rc in (0, None)
+    import xarray as xr
+    with xr.open_dataset(nc) as ds:
+        assert float(ds.time[-1]) == pytest.approx(30.0)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["simulate", *PARAMS, "--t-end", "20", "--plot", "a.txt"], ["plot", ".png"]),
+    (["classify", *PARAMS, "--t-end", "20", "--plot", "noext"], ["plot", ".png"]),
+    (["simulate", *PARAMS, "--t-end", "20", "--out", "a.h5"], ["out", ".nc"]),
+    (["stability", *PARAMS, "--model", "multimode"], ["model", "full, lowmemory"]),
+    (["classify", *PARAMS, "--t-end", "20", "--window", "0.999999"], ["window", "too short"]),
+    (["animate", *PARAMS, "--t-end", "20", "--model", "lowmemory", "--out", "a.gif"], ["model"]),
+    (["sweep", "--vary", "A=0:1:2", "--B", "5", "--sigma", "10", "--r", "10", "--store", "c.nc"],
+     ["store", "*.zarr"]),
+    (["sweep", "--vary", "A=1,1", "--B", "5", "--sigma", "10", "--r", "10", "--store", "d.zarr"],
+     ["twice"]),
+    (["sweep", "--vary", "A=1:1:3", "--B", "5", "--sigma", "10", "--r", "10", "--store", "d.zarr"],
+     ["copies of one point"]),
+])
+def test_bad_input_is_one_line_exit_2(args, words, tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    refused(args, capsys, *words)
+    assert not any(tmp_path.iterdir())      # nothing written
+
+
+def test_plot_refuses_a_file_that_is_not_a_sweep(tmp_path, capsys) -> None:
+    nc = tmp_path / "t.nc"
+    rc, _, _ = cli(["simulate", *PARAMS, "--t-end", "20", "--out", nc], capsys)
+    assert rc in (0, None)
+    refused(["plot", nc, "--out", tmp_path / "p.png"], capsys, "not a sweep store")
+    assert not (tmp_path / "p.png").exists()
+
+
+def test_classify_takes_simulate_outputs_and_max_step(tmp_path, capsys) -> None:
+    csv = tmp_path / "c.csv"
+    png = tmp_path / "c.png"
+    rc, out, _ = cli(["classify", *PARAMS, "--t-end", "40", "--max-step", "0.01", "--out", csv,
+                      "--plot", png, "--json"], capsys)
+    assert rc in (0, None)
+    d = strict_loads(out)
+    assert d["out"] == str(csv) and d["plot"] == str(png)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = csv.read_text().splitlines()
+    assert len(rows) == 402 and rows[0].split(",")[0] == "time"    # header + t = 0..40 by 0.1
+    # the step cap is honoured: 40 time units at h <= 0.01 take >= 4000 steps
+    assert d["steps_accepted"] >= 4000
+
+
+def test_numbers_only_for_parameters() -> None:
+    for bad in (True, "10", b"10", np.bool_(True)):
+        with pytest.raises(ParameterError, match="sigma"):
+            Params(bad, 10.0, 1.0, 5.0)
+    assert Params(np.float64(10), np.int64(10), 1, 5).r == 10.0
+
+
+def features(**kw) -> dict:
+    """A quasi-periodic (aperiodic, Lyapunov ~ 0) feature set over one window, B = 1."""
+    base = dict(status=0, max_abs_X=3.0, max_abs_X_early=3.0, max_abs_X_late=3.0, X_min=2.0,
+                X_max=3.0, mean_velocity=0.0, lyapunov=0.001, n_maxima=10,
+                maxima_per_period=0, x_shift_per_period=np.nan, wavelength=2 * math.pi,
+                x_window_start=0.0, x_final=0.0)
+    return {k: np.array([v]) for k, v in (base | kw).items()}
+
+
+def test_one_way_motion_is_runaway_even_on_a_short_window() -> None:
+    wl = 2 * math.pi
+    # 1.2 wavelengths in one direction at 90 % of the peak speed: a walker, not a trapped orbit
+    beh, flags = classify(features(mean_velocity=2.7, x_final=1.2 * wl))
+    assert beh[0] == 2 and flags[0] & Flag.quasi_periodic
+    # the same excursion with no net drift over the window: back and forth
+    beh, _ = classify(features(mean_velocity=0.05, x_final=1.2 * wl))
+    assert beh[0] == 1
+    # far travel decides as before, whatever the mean speed
+    beh, _ = classify(features(mean_velocity=0.1, x_final=5 * wl))
+    assert beh[0] == 2
+    th = Thresholds(runaway_mean_speed=0.95)
+    assert classify(features(mean_velocity=2.7, x_final=1.2 * wl), th)[0][0] == 1
+
+
+def test_reproduce_resolution_names_a_capped_grid(tmp_path) -> None:
+    assert Options(Path(tmp_path), grid=2).resolution == "grid2"
+    assert Options(Path(tmp_path), quick=True).resolution == "quick"
+    assert Options(Path(tmp_path)).resolution == "full"
