@@ -1,7 +1,8 @@
 """Feasibility probe for issue 5: a structure-of-arrays "lanes" DP5 against a scalar DP5.
 
-Standalone (imports only numpy/numba; the production kernel is timed too when pilotwave's
-source is importable from ../src). Everything for the full model, eq. (3):
+Imports numpy, numba and, from pilotwave's source in ../src, ``fma`` and the FMA sine
+(``pilotwave/solvers/sincos.py``) and the production kernel it is timed against. Everything
+for the full model, eq. (3):
 x' = X, X' = sigma (Y - X + A sin(B x)), Y' = -X Z + r X - Y, Z' = X Y - Z.
 
 * ``scalar``: a minimal scalar Dormand-Prince 5(4) with the controller of
@@ -54,6 +55,20 @@ import numpy as np
 from llvmlite import ir
 from numba.extending import intrinsic
 
+SRC = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+if SRC not in sys.path:
+    sys.path.insert(0, SRC)
+# fma (llvm.fma.f64) and the FMA sine (formerly this probe's own poly_sin_fma; the production
+# version takes the quadrant from the bits of the rounded product and keeps sin(-0.0) = -0.0).
+from pilotwave.solvers.sincos import float_bits as f2i  # noqa: E402  (after the path)
+from pilotwave.solvers.sincos import fma, two_sum  # noqa: E402
+from pilotwave.solvers.sincos import sin as poly_sin_fma  # noqa: E402
+# fdlibm's kernel coefficients, shared with poly_sin below
+from pilotwave.solvers.sincos import (COS_C1 as C1, COS_C2 as C2, COS_C3 as C3,  # noqa: E402
+                                      COS_C4 as C4, COS_C5 as C5, COS_C6 as C6, SIN_S1 as S1,
+                                      SIN_S2 as S2, SIN_S3 as S3, SIN_S4 as S4, SIN_S5 as S5,
+                                      SIN_S6 as S6)
+
 # ---------------------------------------------------------------- DP5 constants (dopri5.py)
 A21 = 1.0 / 5.0
 A31, A32 = 3.0 / 40.0, 9.0 / 40.0
@@ -83,25 +98,6 @@ PIO2_2 = 6.07710050630396597660e-11    # next 33 bits
 PIO2_3 = 2.02226624871116645580e-21    # next 33 bits
 PIO2_3T = 8.47842766036889956997e-32   # pi/2 - PIO2_1 - PIO2_2 - PIO2_3
 RND = 6755399441055744.0               # 1.5 * 2^52: (x + RND) - RND rounds to an integer
-S1 = -1.66666666666666324348e-01
-S2 = 8.33333333332248946124e-03
-S3 = -1.98412698298579493134e-04
-S4 = 2.75573137070700676789e-06
-S5 = -2.50507602534068634195e-08
-S6 = 1.58969099521155010221e-10
-C1 = 4.16666666666666019037e-02
-C2 = -1.38888888888741095749e-03
-C3 = 2.48015872894767294178e-05
-C4 = -2.75573143513906633035e-07
-C5 = 2.08757232129817482790e-09
-C6 = -1.13596475577881948265e-11
-
-
-@nb.njit(inline="always", error_model="numpy")
-def two_sum(a, b):
-    s = a + b
-    bb = s - a
-    return s, (a - (s - bb)) + (b - bb)
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -140,15 +136,6 @@ def libm_sin(x):
 # without SVML); these are branch-free polynomial versions (relative error ~1e-16 for the
 # arguments that matter; err2 = 0 or subnormal gives a large negative log instead of -inf,
 # which the step-ratio clamp turns into the same factor 10).
-
-@intrinsic
-def f2i(typingctx, x):
-    sig = nb.types.int64(nb.types.float64)
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-    return sig, codegen
-
 
 @intrinsic
 def i2f(typingctx, n):
@@ -204,51 +191,6 @@ def poly_exp(y):
             1.0 / 3628800 + r * (1.0 / 39916800 + r * (1.0 / 479001600
                                                         + r * (1.0 / 6227020800)))))))))))))
     return p * i2f((np.int64(fn) + 1023) << 52)
-
-
-@intrinsic
-def fma(typingctx, a, b, c):
-    """a * b + c with one rounding (llvm.fma.f64: an exact IEEE operation, vfmadd on x86)."""
-    sig = nb.types.float64(nb.types.float64, nb.types.float64, nb.types.float64)
-
-    def codegen(context, builder, signature, args):
-        d = ir.DoubleType()
-        f = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
-        return builder.call(f, args)
-    return sig, codegen
-
-
-PIO2_H = 1.5707963267948966192e+00     # pi/2 rounded
-PIO2_M = 6.1232339957367660360e-17     # pi/2 - PIO2_H rounded
-PIO2_L = -1.4973849048591698329e-33    # the rest
-
-
-@nb.njit(inline="always", error_model="numpy")
-def poly_sin_fma(x):
-    """poly_sin with explicit fused multiply-adds: the same kernels, fewer operations.
-    x - n PIO2_H is exact in one fma (a multiple of 2^-53 below 1 in magnitude), the product
-    n PIO2_M is split exactly by a second fma, so y0 + y1 is again a double-double."""
-    fn = fma(x, INVPIO2, RND) - RND
-    n = np.int64(fn)
-    r1 = fma(-fn, PIO2_H, x)
-    p2h = fn * PIO2_M
-    p2l = fma(fn, PIO2_M, -p2h)
-    s, e1 = two_sum(r1, -p2h)
-    lo = fma(-fn, PIO2_L, e1 - p2l)
-    y0 = s + lo
-    y1 = (s - y0) + lo
-    z = y0 * y0
-    w = z * z
-    zw = z * w
-    rs = fma(zw, fma(z, S6, S5), fma(z, fma(z, S4, S3), S2))
-    v = z * y0
-    ks = y0 - fma(-v, S1, fma(z, fma(-v, rs, 0.5 * y1), -y1))
-    rc = fma(w * w, fma(z, fma(z, C6, C5), C4), z * fma(z, fma(z, C3, C2), C1))
-    hz = 0.5 * z
-    wc = 1.0 - hz
-    kc = wc + (((1.0 - wc) - hz) + fma(z, rc, -(y0 * y1)))
-    res = kc if (n & 1) != 0 else ks
-    return -res if (n & 2) != 0 else res
 
 
 @nb.njit(inline="always", error_model="numpy")
@@ -1266,10 +1208,6 @@ def run(kernel, Y0, P, t_end, rtol, atol, h_max, max_steps, lanes):
 
 
 def production_kernel():
-    here = os.path.dirname(os.path.abspath(__file__))
-    src = os.path.join(os.path.dirname(here), "src")
-    if src not in sys.path:
-        sys.path.insert(0, src)
     from pilotwave.model.full import jvp, rhs
     from pilotwave.solvers import dopri5, layout
     dopri5.stabilise_cache_identity(rhs)
