@@ -252,3 +252,20 @@ def test_early_exit_is_part_of_a_sweeps_specification(tmp_path):
                   progress=False)
     with pytest.raises(ParameterError, match="early_exit"):
         make_spec(["A=0.5:1:2"], early_exit="yes", **fixed)
+
+
+def test_reclassify_a_store_gives_back_its_classes_and_follows_new_thresholds(tmp_path) -> None:
+    from pilotwave.analysis import Thresholds, reclassify
+    from pilotwave.sweep import make_spec, open_store, run_sweep
+
+    spec = make_spec(["A=0.2:2:5", "B=0.5:6:5"], sigma=10, r=10, ic="walker", t_end=300.0)
+    run_sweep(spec, tmp_path / "s.zarr", progress=False)
+    ds = open_store(tmp_path / "s.zarr")
+    beh, flags = reclassify(ds)
+    assert np.array_equal(beh, ds.behavior.values) and np.array_equal(flags, ds.flags.values)
+    assert len(np.unique(beh)) >= 3          # a map with several classes, not a trivial one
+    # a huge chaos threshold turns every irregular cell into a (quasi-periodic) walker
+    beh2, _ = reclassify(ds, Thresholds(chaos_lyapunov=1e9))
+    irregular = ds.behavior.values == 3
+    assert irregular.any() and not (beh2 == 3).any()
+    assert np.array_equal(beh2[~irregular], beh[~irregular])

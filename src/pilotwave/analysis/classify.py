@@ -2,7 +2,7 @@
 
 Every threshold lives in ``Thresholds`` with the reason for its value. The features are stored
 beside the class, so a map can be re-classified with other thresholds without integrating again
-(``classify(features, Thresholds(...))``).
+(``evaluate.reclassify(open_store(path), Thresholds(...))``).
 """
 
 from __future__ import annotations

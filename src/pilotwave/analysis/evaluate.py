@@ -240,6 +240,28 @@ def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict
     return out
 
 
+def reclassify(ds, thresholds: Thresholds = Thresholds()) -> tuple[np.ndarray, np.ndarray]:
+    """Classes and flags of a stored sweep (``pilotwave.sweep.open_store``) under other
+    ``thresholds``, from the features stored beside the class, without integrating again.
+
+    The store keeps the window's mean velocity rather than x(t_w) and x(t_end); the distance
+    moved on the window is mean_velocity * (t_end - t_w), as the kernel defines it. With the
+    stored thresholds this gives back the stored classes (tested)."""
+    shape = ds["behavior"].shape
+    f = {k: np.broadcast_to(ds[k].values, shape) for k in (
+        "status", "max_abs_X", "max_abs_X_early", "max_abs_X_late", "X_min", "X_max",
+        "mean_velocity", "lyapunov", "n_maxima", "maxima_per_period", "x_shift_per_period",
+        "t_final")}
+    B = ds["B"].broadcast_like(ds["behavior"]).values if "B" in ds.coords else \
+        np.full(shape, float(ds.attrs["B"]))
+    f["wavelength"] = wavelength_of(B.ravel()).reshape(shape)
+    t_end, t_window = float(ds.attrs["t_end"]), float(ds.attrs["t_window"])
+    f["x_window_start"] = np.zeros(shape)
+    f["x_final"] = f["mean_velocity"] * (t_end - t_window)
+    f["t_end"] = t_end
+    return classify(f, thresholds)
+
+
 def last_maxima_X(rings: np.ndarray, n_max: np.ndarray, k: int = N_MAXIMA_STORED) -> np.ndarray:
     """The last ``k`` local maxima of X per trajectory, oldest first, NaN-padded."""
     N, K = rings.shape[0], rings.shape[1]
