@@ -113,7 +113,7 @@ def test_simulate_out_never_replaces_silently(tmp_path, capsys) -> None:
     (["sweep", "--vary", "A=1,1", "--B", "5", "--sigma", "10", "--r", "10", "--store", "d.zarr"],
      ["twice"]),
     (["sweep", "--vary", "A=1:1:3", "--B", "5", "--sigma", "10", "--r", "10", "--store", "d.zarr"],
-     ["copies of one point"]),
+     ["not all distinct"]),
 ])
 def test_bad_input_is_one_line_exit_2(args, words, tmp_path, capsys, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
@@ -179,3 +179,82 @@ def test_reproduce_resolution_names_a_capped_grid(tmp_path) -> None:
     assert Options(Path(tmp_path), grid=2).resolution == "grid2"
     assert Options(Path(tmp_path), quick=True).resolution == "quick"
     assert Options(Path(tmp_path)).resolution == "full"
+
+
+def test_a_walker_in_a_nearly_flat_potential_is_runaway() -> None:
+    # the shift per period is below the return tolerance of a wavelength 2 pi/B ~ 6e9: the
+    # period test reports n = 0, the one-way motion decides
+    out = evaluate_points({"sigma": 10.0, "r": 10.0, "A": 1e-8, "B": 1e-9},
+                          RunConfig(ic="walker", t_end=200.0))
+    assert out["behavior"][0] == 2 and out["mean_velocity"][0] == pytest.approx(3.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("points, name", [
+    ({"B": 1e-15}, "B"),                                  # pi/B = 3e15: motion not resolved
+    ({"B": 1e-320}, "B"),                                 # pi/B overflows
+])
+def test_positions_beyond_resolution_are_refused(points, name) -> None:
+    with pytest.raises(ParameterError, match=name):
+        evaluate_points({"sigma": 10.0, "r": 10.0, "A": 1.0} | points, RunConfig(t_end=20.0))
+
+
+def test_custom_x0_beyond_resolution_is_refused() -> None:
+    with pytest.raises(ParameterError, match="x0"):
+        evaluate_points({"sigma": 10.0, "r": 10.0, "A": 0.0, "B": 1.0, "x0": 1e17, "X0": 3.0},
+                        RunConfig(ic="custom", t_end=20.0))
+
+
+def test_booleans_and_strings_are_refused_in_arrays() -> None:
+    from pilotwave.stability import critical_r
+    from pilotwave.sweep import make_spec
+
+    base = {"sigma": 8.0, "A": 1.0, "B": 5.0}
+    for bad in (["15"], np.array([True]), [True, 2.0]):
+        with pytest.raises(ParameterError, match="r"):
+            evaluate_points(base | {"r": bad}, RunConfig(t_end=20.0))
+    with pytest.raises(ParameterError, match="sigma"):
+        critical_r(["10"], 1.0, 5.0)
+    for bad in (["1", "2"], [True, 2.0]):
+        with pytest.raises(ParameterError):
+            make_spec({"B": bad}, sigma=10, r=10, A=1)
+    with pytest.raises(ParameterError, match="1-D"):
+        evaluate_points(base | {"r": np.ones((2, 2))}, RunConfig(t_end=20.0))
+
+
+def test_make_spec_takes_a_model_object_and_stores_its_name() -> None:
+    from pilotwave.model.lowmemory import LOWMEMORY
+    from pilotwave.sweep import make_spec
+
+    a = make_spec(["B=1:2:2"], model=LOWMEMORY, sigma=10, r=10, A=1, t_end=20)
+    b = make_spec(["B=1:2:2"], model="lowmemory", sigma=10, r=10, A=1, t_end=20)
+    assert a.to_json() == b.to_json() and '"model":"lowmemory"' in a.to_json()
+
+
+def test_equal_multimode_arguments_give_one_model() -> None:
+    from pilotwave.model.multimode import model_from_spec, multimode_model
+
+    m = multimode_model("bessel-gauss", modes=64, decay=4 * math.pi)
+    assert model_from_spec(m.name) is m
+    assert multimode_model("bessel") is multimode_model(wave="bessel", modes=32)
+    with pytest.raises(ParameterError, match="twice"):
+        model_from_spec("multimode[wave=bessel,modes=4,modes=8]")
+    with pytest.raises(ParameterError, match="modes"):
+        multimode_model("bessel", modes=True)
+
+
+def test_configuration_objects_are_checked() -> None:
+    from pilotwave.analysis import classify_point
+    from pilotwave.sweep import make_spec
+
+    with pytest.raises(ParameterError, match="chaos_lyapunov"):
+        Thresholds(chaos_lyapunov=float("nan"))
+    with pytest.raises(ParameterError, match="stationary_velocity"):
+        Thresholds(stationary_velocity=-1.0)
+    with pytest.raises(ParameterError, match="settings"):
+        RunConfig(settings="paper")
+    with pytest.raises(ParameterError, match="thresholds"):
+        make_spec(["A=0:1:2"], B=5, sigma=10, r=10, thresholds="x")
+    with pytest.raises(ParameterError, match="params"):
+        classify_point({"sigma": 10, "r": 10, "A": 1, "B": 5})
+    with pytest.raises(ParameterError, match="distinct"):
+        make_spec(["B=1:1.0000000000000002:3"], sigma=10, r=10, A=1)

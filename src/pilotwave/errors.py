@@ -48,3 +48,20 @@ def check_range(name: str, value: float, *, gt: float | None = None, ge: float |
     if le is not None and not v <= le:
         raise ParameterError(name, value, f"must be <= {le:g}")
     return v
+
+
+def as_float_array(name: str, value: object) -> np.ndarray:
+    """``value`` (a number or an array of any shape) as a float array; booleans and strings
+    are refused by name (numpy would read True as 1.0 and "10" as 10.0). Finiteness is the
+    caller's check."""
+    raw = np.asarray(value)
+    bad = raw.dtype.kind in "bUS"
+    if not bad and raw.dtype.kind == "O" or isinstance(value, (list, tuple)):
+        bad = any(isinstance(e, (bool, np.bool_, str, bytes)) for e in np.ravel(np.asarray(value, dtype=object)))
+    if bad:
+        raise ParameterError(name, value if raw.size < 5 else f"array of {raw.dtype}",
+                             "must be numbers, not booleans or strings")
+    try:
+        return raw.astype(float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value if raw.size < 5 else "array", "must be numbers") from None

@@ -137,6 +137,8 @@ def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
     ic = as_ic(ic)
     settings = resolve_settings(preset, rtol, atol, max_step)
     t_end, dt, t_w = check_times(t_end, dt_out, window)
+    if isinstance(ring_size, bool) or not isinstance(ring_size, (int, np.integer)) or ring_size < 0:
+        raise ParameterError("ring_size", ring_size, "must be an integer >= 0")
     if y0 is None:
         y = model.initial_state(params, ic).astype(np.float64)
     else:

@@ -23,7 +23,7 @@ from typing import Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ParameterError
+from .errors import ParameterError, as_float_array
 from .model import Model, Params, get_model
 
 __all__ = ["CharacteristicPolynomial", "DescartesCase", "StabilityResult", "analyze",
@@ -60,10 +60,7 @@ def _checked_arrays(sigma: ArrayLike, r: ArrayLike, A: ArrayLike, B: ArrayLike
     named = {"sigma": sigma, "r": r, "A": A, "B": B}
     arrays = []
     for name, value in named.items():
-        try:
-            arrays.append(np.asarray(value, dtype=float))
-        except (TypeError, ValueError):
-            raise ParameterError(name, value, "must be a finite number or array of them") from None
+        arrays.append(as_float_array(name, value))
     try:
         arrays = np.broadcast_arrays(*arrays)
     except ValueError:

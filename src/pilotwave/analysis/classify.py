@@ -63,8 +63,9 @@ class Thresholds:
     # ... or whose time-mean velocity on the window exceeds this fraction of max |X|: the
     # motion is then mostly one way (a back-and-forth walker's mean velocity over a window of
     # several oscillations is ~ 0). This decides short windows, over which even a free walker
-    # crosses fewer than runaway_wavelengths wavelengths; over the default window (1000 time
-    # units) such a walker has moved far more than 4 wavelengths anyway.
+    # crosses fewer than runaway_wavelengths wavelengths, and periodic orbits in a nearly flat
+    # potential (B -> 0), whose shift per period is below the return tolerance of a wavelength;
+    # over the default window such walkers are runaway by the other rules anyway.
     runaway_mean_speed: float = 0.5
     # |mean velocity| of a free (B = 0 or no oscillation) walker that counts as a net drift.
     drift_velocity: float = 1e-3
@@ -72,6 +73,12 @@ class Thresholds:
     decay_ratio: float = 0.5
     # a steady walker has velocity oscillations below this fraction of its speed.
     steady_ripple: float = 1e-3
+
+    def __post_init__(self) -> None:
+        from ..errors import check_range
+
+        for k, v in asdict(self).items():
+            object.__setattr__(self, k, check_range(f"threshold {k}", v, ge=0.0))
 
     def as_attrs(self) -> dict[str, float]:
         return {f"threshold_{k}": v for k, v in asdict(self).items()}
@@ -103,10 +110,14 @@ def classify(f: dict[str, np.ndarray], thresholds: Thresholds = Thresholds()) ->
         moved_wl = np.where(finite_wl, np.abs(moved) / wavelength, np.inf * np.abs(moved))
         ripple = (g["X_max"] - g["X_min"]) / np.maximum(g["max_abs_X"], 1e-300)
     drifting_free = np.abs(g["mean_velocity"]) > th.drift_velocity
+    one_way = np.abs(g["mean_velocity"]) > th.runaway_mean_speed * g["max_abs_X"]
 
-    # periodic orbits: runaway when the return shifts x by n != 0 wavelengths
-    per_runaway = periodic & np.where(finite_wl, n_shift != 0,
-                                      np.abs(g["x_shift_per_period"]) > th.drift_velocity)
+    # periodic orbits: runaway when the return shifts x by n != 0 wavelengths (or, in a nearly
+    # flat potential where a whole period's shift is below the return tolerance of a
+    # wavelength, when the motion is one way)
+    per_runaway = periodic & (np.where(finite_wl, n_shift != 0,
+                                       np.abs(g["x_shift_per_period"]) > th.drift_velocity)
+                              | one_way)
     beh[periodic] = Behavior.back_and_forth
     beh[per_runaway] = Behavior.runaway
     flags[periodic & chaotic] |= Flag.lyapunov_disagrees
@@ -120,7 +131,6 @@ def classify(f: dict[str, np.ndarray], thresholds: Thresholds = Thresholds()) ->
     flags[few] |= Flag.few_maxima
     quasi = aper & ~steady & has_lyap & ~chaotic
     flags[quasi] |= Flag.quasi_periodic
-    one_way = np.abs(g["mean_velocity"]) > th.runaway_mean_speed * g["max_abs_X"]
     beh[quasi] = np.where((moved_wl > th.runaway_wavelengths)[quasi] | one_way[quasi],
                           Behavior.runaway, Behavior.back_and_forth)
     flags[aper & ~steady & ~has_lyap] |= Flag.unconfirmed

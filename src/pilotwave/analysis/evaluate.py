@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, as_float_array
 from ..model import InitialCondition, Model, Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_RING, DEFAULT_T_END, DEFAULT_WINDOW, check_times, run_batch
 from ..solvers import layout as L
@@ -74,6 +74,16 @@ class RunConfig:
 
     def __post_init__(self) -> None:
         get_model(self.model)
+        if not isinstance(self.settings, SolverSettings):
+            raise ParameterError("settings", self.settings, "must be a SolverSettings "
+                                 "(pilotwave.solvers.resolve_settings(preset, rtol, atol))")
+        if not isinstance(self.thresholds, Thresholds):
+            raise ParameterError("thresholds", self.thresholds, "must be a Thresholds")
+        for name in ("lyapunov", "early_exit"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ParameterError(name, getattr(self, name), "must be True or False")
+        if self.dt_out is None:
+            raise ParameterError("dt_out", None, "must be a number > 0")
         InitialCondition(kind=self.ic, X0=0.0 if self.ic == "custom" else None)
         check_times(self.t_end, self.dt_out, self.window)
         if (1.0 - self.window) * self.t_end < MIN_WINDOW_SAMPLES * self.dt_out:
@@ -117,8 +127,8 @@ def prepare(points: dict[str, np.ndarray], config: RunConfig):
     for name in ("sigma", "r", "A", "B"):
         if name not in points:
             raise ParameterError(name, None, "is required")
+    arrays = {k: numeric_1d(k, v) for k, v in points.items()}
     try:
-        arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in points.items()}
         N = int(np.broadcast_shapes(*(a.shape for a in arrays.values()))[0])
     except (TypeError, ValueError):
         raise ParameterError("points", {k: np.shape(v) for k, v in points.items()},
@@ -146,6 +156,14 @@ def prepare(points: dict[str, np.ndarray], config: RunConfig):
         Y0.append(y0)
         H.append(max_step_for(point_model, params, y0, config.t_end, config.settings))
     return model, np.array(P), np.array(Y0), np.array(H), cols
+
+
+def numeric_1d(name: str, v: object) -> np.ndarray:
+    """``v`` as a 1-D float array (a number or a 1-D array of numbers, by name otherwise)."""
+    a = as_float_array(name, v)
+    if a.ndim > 1:
+        raise ParameterError(name, f"array of shape {a.shape}", "must be a number or a 1-D array")
+    return np.atleast_1d(a)
 
 
 def _realisation(model, p: np.ndarray, cols: dict[str, np.ndarray], j: int,
@@ -283,6 +301,8 @@ def classify_point(params: Params, ic: InitialCondition | str = "stationary",
     """Classify one trajectory; returns the ``classify --json`` dictionary (DESIGN Sec. 6)."""
     from .classify import Behavior, flag_names
 
+    if not isinstance(params, Params):
+        raise ParameterError("params", params, "must be a pilotwave.model.Params(sigma, r, A, B)")
     ic = ic if isinstance(ic, InitialCondition) else InitialCondition(ic)
     cfg = replace(config, ic=ic.kind, perturbation=ic.perturbation)
     pts: dict[str, np.ndarray] = {k: np.array([v]) for k, v in params.as_dict().items()}

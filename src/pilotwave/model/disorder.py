@@ -260,6 +260,8 @@ def check_strength(strength) -> float:
 
 
 def check_seed(seed) -> int:
+    if isinstance(seed, (bool, np.bool_, str, bytes)):
+        raise ParameterError("seed", seed, "must be an integer in [0, 2^53)")
     try:
         n = int(seed)
     except (TypeError, ValueError):
@@ -391,8 +393,14 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
 
     from ..simulation import trajectory
 
+    from ..simulation import check_times
+
     seeds = [check_seed(s) for s in seeds]
     strengths = [check_strength(s) for s in strengths]
+    t_end, dt_out, _ = check_times(t_end, dt_out, 0.5)
+    if t_end < 20.0 * dt_out:
+        raise ParameterError("t_end", t_end, f"must span at least 20 samples dt_out = {dt_out:g} "
+                             "(the MSD fit needs them)")
     if not seeds or not strengths:
         raise ParameterError("seeds/strengths", (seeds, strengths), "must not be empty")
     if not params.B > 0.0:

@@ -258,18 +258,29 @@ def from_spectrum(spec: Spectrum) -> MultiModeModel:
     )
 
 
-@functools.lru_cache(maxsize=64)
 def multimode_model(wave: str = "sin", modes: int | None = None, decay: float | None = None,
                     rule: str = "midpoint") -> MultiModeModel:
     """The multi-mode model of a named wave form: ``sin``, ``bessel`` or ``bessel-gauss``.
 
     ``modes`` M (defaults: 1, 32, 64), ``decay`` delta of bessel-gauss (default 4 pi, two
-    wavelengths), ``rule`` of the bessel quadrature (``midpoint`` or ``gauss``). The same
-    arguments return the same (cached) object.
+    wavelengths), ``rule`` of the bessel quadrature (``midpoint`` or ``gauss``). Arguments
+    that give the same model (defaults spelled out or not, positional or keyword) return the
+    same cached object.
     """
-    if wave not in WAVES:
+    if not isinstance(wave, str) or wave not in WAVES:
         raise ParameterError("wave", wave, f"must be one of {', '.join(WAVES)}")
-    return from_spectrum(make_spectrum(wave, modes, decay, rule))
+    spec = make_spectrum(wave, modes, decay, rule)
+    return _model_of(spec_string(spec), spec)
+
+
+_MODEL_CACHE: dict[str, MultiModeModel] = {}
+
+
+def _model_of(name: str, spec: Spectrum) -> MultiModeModel:
+    """One model object per name (the name states every argument that matters)."""
+    if name not in _MODEL_CACHE:
+        _MODEL_CACHE[name] = from_spectrum(spec)
+    return _MODEL_CACHE[name]
 
 
 _SPEC_RE = re.compile(r"^multimode(?:\[(?P<body>[^\]]*)\])?$")
@@ -287,6 +298,8 @@ def model_from_spec(spec: str) -> MultiModeModel:
             if "=" not in item:
                 raise ParameterError("model", spec, f"item {item!r} is not key=value")
             key, val = (s.strip() for s in item.split("=", 1))
+            if key in kw:
+                raise ParameterError("model", spec, f"{key!r} is given twice")
             if key == "wave" or key == "rule":
                 kw[key] = val
             elif key == "modes":

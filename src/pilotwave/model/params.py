@@ -44,6 +44,11 @@ class Params:
         return {"sigma": self.sigma, "r": self.r, "A": self.A, "B": self.B}
 
 
+# largest |initial position|: a double's spacing is 1.2e-4 at 1e12 (x of a walker after a run
+# is resolved to better than 1e-7 of its displacement), 2 at 1e16 (the motion is lost)
+MAX_POSITION = 1e12
+
+
 def require_positive_B(B: float) -> float:
     if not B > 0.0:
         raise ParameterError("B", B, "must be > 0 when the initial position pi/B (or the "
@@ -82,10 +87,23 @@ class InitialCondition:
             raise ParameterError("ic", self.kind, "x0 and X0 are only used with --ic custom")
 
     def position(self, params: Params) -> float:
-        """Initial particle position: ``x0`` if given, else pi/B (exactly ``math.pi / B``)."""
+        """Initial particle position: ``x0`` if given, else pi/B (exactly ``math.pi / B``).
+
+        |x0| is limited to MAX_POSITION: further out a double cannot resolve the motion (its
+        spacing exceeds 1e-4 beyond 1e12, 1 beyond 1e16), and velocities computed from
+        positions would be silently wrong."""
         if self.x0 is not None:
-            return self.x0
-        return math.pi / require_positive_B(params.B)
+            x0 = self.x0
+            if not abs(x0) <= MAX_POSITION:
+                raise ParameterError("x0", x0, f"must satisfy |x0| <= {MAX_POSITION:g} (beyond, "
+                                     "floating point cannot resolve the particle's motion)")
+            return x0
+        x0 = math.pi / require_positive_B(params.B)
+        if not x0 <= MAX_POSITION:
+            raise ParameterError("B", params.B, f"puts the start pi/B = {x0:.3g} beyond "
+                                 f"{MAX_POSITION:g}, where floating point cannot resolve the "
+                                 "motion: use B >= pi/1e12 or give --x0")
+        return x0
 
     def checked(self, y: np.ndarray) -> np.ndarray:
         """``y`` if every component is finite, else a ParameterError naming the culprit."""

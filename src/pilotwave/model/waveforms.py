@@ -97,6 +97,8 @@ def exact_W(wave: str, x, decay: float | None = None) -> np.ndarray:
 
 
 def check_modes(modes) -> int:
+    if isinstance(modes, (bool, str, bytes)):
+        raise ParameterError("modes", modes, "must be a positive integer")
     try:
         m = int(modes)
     except (TypeError, ValueError):

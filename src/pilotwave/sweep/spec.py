@@ -88,10 +88,11 @@ def linspace_axis(name: str, start: float, stop: float, n: int, *, text: str | N
         raise ParameterError("--vary", what, f"N = {n} must be >= 1")
     if n > MAX_AXIS_LENGTH:
         raise ParameterError("--vary", what, f"N = {n} must be <= {MAX_AXIS_LENGTH}")
-    if n > 1 and start == stop:
-        raise ParameterError("--vary", what, f"START = STOP gives {n} copies of one point "
-                             "(use N = 1 or a wider range)")
-    return Axis(name, np.linspace(start, stop, n), linspace=(start, stop, n))
+    values = np.linspace(start, stop, n)
+    if n > 1 and np.unique(values).size < n:
+        raise ParameterError("--vary", what, f"{n} points between START and STOP are not all "
+                             "distinct doubles (use fewer points or a wider range)")
+    return Axis(name, values, linspace=(start, stop, n))
 
 
 def values_axis(name: str, values: Sequence[float] | np.ndarray, *, text: str | None = None) -> Axis:
@@ -183,6 +184,8 @@ def _number(label: str, s: str, text: str) -> float:
 
 
 def _finite(label: str, v: object, text: str) -> float:
+    if isinstance(v, (bool, np.bool_, str, bytes)):
+        raise ParameterError("--vary", text, f"{label} = {v!r} is not a number")
     try:
         f = float(v)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -231,6 +234,7 @@ class SweepSpec:
     def canonical(self) -> dict[str, object]:
         """JSON-able description of everything that determines the results."""
         cfg = asdict(self.config)
+        cfg["model"] = get_model(self.config.model).name   # a Model object, by its name
         return {
             "format": SPEC_FORMAT,
             "axes": [a.to_json() for a in self.axes],
@@ -315,6 +319,8 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
     if ic == "custom" and "X0" not in seen and "X0" not in fixed:
         raise ParameterError("X0", None, "is required with --ic custom: give --X0 VALUE or --vary X0=...")
 
+    if thresholds is not None and not isinstance(thresholds, Thresholds):
+        raise ParameterError("thresholds", thresholds, "must be a pilotwave.analysis.Thresholds")
     settings = resolve_settings(preset, rtol, atol, max_step)
     for name, flag in (("lyapunov", lyapunov), ("early_exit", early_exit)):
         if not isinstance(flag, (bool, np.bool_)):
