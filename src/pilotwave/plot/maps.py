@@ -402,17 +402,12 @@ def velocity_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
     art.set_gid("velocity")
     fig.colorbar(art, ax=ax, label=label)
     extra = _overlays(ax, sub, x, y, stability_curve, free_walker)
-    if extra:
-        ax.legend(handles=extra, loc="lower left", bbox_to_anchor=(0.0, 1.0),
-                  borderaxespad=0.2, ncol=len(extra))
+    if extra:  # inside the axes: above them it collides with a long (panel-labelled) title
+        ax.legend(handles=extra, loc="best", fontsize="small", frameon=True, framealpha=0.85)
     ax.set_xlabel(symbol(x))
     ax.set_ylabel(symbol(y))
     if title:
-        text = fixed_text(sub, (x, y))
-        if extra:  # the overlay legend sits above the axes on the left
-            ax.set_title(text, loc="right", fontsize="small")
-        else:
-            ax.set_title(text)
+        ax.set_title(fixed_text(sub, (x, y)))
     return fig
 
 
