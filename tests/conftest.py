@@ -1,8 +1,9 @@
 """Shared test configuration.
 
 * Hypothesis: no per-example deadline (the first example of a run may include loading or
-  compiling a numba kernel); under CI (``CI`` set) the search is derandomised so a CI run is
-  reproducible, locally it explores new examples every run.
+  compiling a numba kernel), and a derandomised search, so that every run (CI's above all)
+  tries the same examples: a suite that passed once passes again. ``HYPOTHESIS_PROFILE=explore``
+  searches new examples every run (do that when changing validation code).
 * ``numba_threads``: run a block with a given number of numba threads and restore the old
   value afterwards, whatever happens.
 """
@@ -16,9 +17,9 @@ import numba
 import pytest
 from hypothesis import settings
 
-settings.register_profile("dev", deadline=None)
-settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True)
-settings.load_profile("ci" if os.environ.get("CI") else "dev")
+settings.register_profile("explore", deadline=None, print_blob=True)
+settings.register_profile("repeatable", deadline=None, derandomize=True, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 @pytest.fixture

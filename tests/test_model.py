@@ -9,6 +9,7 @@ against ``model.jacobian``, and the hypothesis test only accepts a valid result 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -20,7 +21,7 @@ from pilotwave.errors import ParameterError
 from pilotwave.model import FULL, LOWMEMORY, InitialCondition, Params, get_model
 from pilotwave.simulation import trajectory
 from pilotwave.solvers import layout as L
-from pilotwave.solvers.presets import SolverSettings
+from pilotwave.solvers.presets import SolverSettings, resolve_settings
 
 POINTS = [(10.0, 10.0, 1.0, 5.0), (20.0, 15.0, 1.0, 5.0), (35.0, 35.0, 1.0, 5.0),
           (4.5, 19.5, 1.0, 5.0), (10.0, 10.0, 0.6, 1.55)]
@@ -289,16 +290,25 @@ def test_random_solver_options_give_a_result_or_parameter_error(t_end, dt_out, p
     if isinstance(t_end, float) and math.isfinite(t_end) and t_end > 10.0:
         t_end = 10.0 + (t_end % 1.0)     # valid and bounded runtime; huge t_end has its own test
     try:
+        # the options are validated here and by ``trajectory``; the step budget is bounded so
+        # that a valid but absurd tolerance (atol = 1e-300 with rtol = 1e-14 takes ~1e7 steps
+        # to t = 10) costs a second, not minutes per example (a budget stop is a valid result)
+        solver = dataclasses.replace(resolve_settings(preset, rtol, atol), max_steps=200_000)
         tr = trajectory(Params(10.0, 10.0, 1.0, 5.0), InitialCondition("custom", X0=1.0),
-                        t_end=t_end, dt_out=dt_out, preset=preset, rtol=rtol, atol=atol)
+                        t_end=t_end, dt_out=dt_out, preset=solver)
     except ParameterError as e:
         assert e.name in str(e)
         return
+    status = int(tr.feature("status"))
     if t_end < 1e-300:
         # a denormal t_end: the step cap t_end/10 rounds to 0, reported as a step underflow
-        assert int(tr.feature("status")) in (L.STATUS_OK, L.STATUS_UNDERFLOW)
+        assert status in (L.STATUS_OK, L.STATUS_UNDERFLOW)
         return
-    assert int(tr.feature("status")) == L.STATUS_OK
+    if status == L.STATUS_MAX_STEPS:
+        assert tr.feature("steps_accepted") + tr.feature("steps_rejected") == 200_000
+        assert solver.atol < 1e-9 or solver.rtol < 1e-9   # only tight tolerances get here
+        return
+    assert status == L.STATUS_OK
     assert tr.feature("t_final") == t_end
     assert np.all(np.isfinite(tr.final_state))
 
