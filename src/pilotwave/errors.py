@@ -23,10 +23,14 @@ class ParameterError(ValueError):
             super().__init__(f"{name} = {value!r} is invalid: {allowed}")
 
 
+# Python's float() and int() take True and "10"; as parameters they are mistakes, not numbers
+NOT_NUMBERS = (bool, np.bool_, str, bytes)
+
+
 def check_finite(name: str, value: float) -> float:
     """Return ``value`` as a float, or raise if it is not a finite number (a bool or a string
     is not a number here, though Python's ``float`` would take ``True`` or ``"10"``)."""
-    if isinstance(value, (bool, str, bytes, np.bool_)):
+    if isinstance(value, NOT_NUMBERS):
         raise ParameterError(name, value, "must be a finite number")
     try:
         v = float(value)
@@ -56,8 +60,9 @@ def as_float_array(name: str, value: object) -> np.ndarray:
     caller's check."""
     raw = np.asarray(value)
     bad = raw.dtype.kind in "bUS"
-    if not bad and raw.dtype.kind == "O" or isinstance(value, (list, tuple)):
-        bad = any(isinstance(e, (bool, np.bool_, str, bytes)) for e in np.ravel(np.asarray(value, dtype=object)))
+    if not bad and (raw.dtype.kind == "O" or isinstance(value, (list, tuple))):
+        # a list mixing True with floats becomes a float array: look at the elements
+        bad = any(isinstance(e, NOT_NUMBERS) for e in np.asarray(value, dtype=object).ravel())
     if bad:
         raise ParameterError(name, value if raw.size < 5 else f"array of {raw.dtype}",
                              "must be numbers, not booleans or strings")

@@ -82,6 +82,7 @@ class RunConfig:
         for name in ("lyapunov", "early_exit"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParameterError(name, getattr(self, name), "must be True or False")
+            object.__setattr__(self, name, bool(getattr(self, name)))  # np.bool_ -> bool (JSON)
         if self.dt_out is None:
             raise ParameterError("dt_out", None, "must be a number > 0")
         InitialCondition(kind=self.ic, X0=0.0 if self.ic == "custom" else None)

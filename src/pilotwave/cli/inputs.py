@@ -3,7 +3,6 @@ sweep stores)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import xarray as xr
@@ -31,6 +30,8 @@ def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
     yet unless ``overwrite`` (which still never replaces a sweep store or a plain directory)."""
     if path.suffix not in SAMPLE_SUFFIXES:
         raise ParameterError(option, str(path), f"must end in one of {', '.join(SAMPLE_SUFFIXES)}")
+    from ..sweep.store import is_sweep_store
+
     if not path.exists() and not path.is_symlink():
         return path
     if is_sweep_store(path):
@@ -50,14 +51,6 @@ def check_store_path(path: Path) -> Path:
         raise ParameterError("store", str(path), "is a Zarr directory: name it *.zarr, not "
                              f"*{path.suffix}")
     return path
-
-
-def is_sweep_store(path: Path) -> bool:
-    try:
-        meta = json.loads((path / "zarr.json").read_text())
-    except (OSError, ValueError):
-        return False
-    return "pilotwave_format" in (meta.get("attributes") or {})
 
 
 def open_sweep_store(store: Path) -> xr.Dataset:

@@ -26,6 +26,9 @@ Window = Annotated[float, typer.Option("--window", help="fraction of the run bef
 Json = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
 Lyapunov = Annotated[bool, typer.Option("--lyapunov/--no-lyapunov", help="compute the largest Lyapunov exponent (off: only for trajectories whose class needs it; the classes are the same)")]
 EarlyExit = Annotated[bool, typer.Option("--early-exit", help="stop trajectories settled on a periodic orbit and complete their features from the orbit (faster; see docs/architecture.md)")]
+SamplesOut = Annotated[Optional[Path], typer.Option("--out", help="write the samples: .nc, .csv or .zarr")]
+OverwriteOut = Annotated[bool, typer.Option("--overwrite", help="replace an existing --out file (never a sweep store)")]
+TrajectoryPlot = Annotated[Optional[Path], typer.Option("--plot", help="write a space-time + velocity figure (.png, .pdf, .svg)")]
 
 
 def params_from(sigma: float | None, r: float | None, A: float | None, B: float | None):
@@ -76,6 +79,3 @@ def model_spec(model: str, wave: str | None = None, modes: int | None = None,
         raise ParameterError("seed", seed, "is only used with --disorder")
     get_model(spec)
     return spec
-SamplesOut = Annotated[Optional[Path], typer.Option("--out", help="write the samples: .nc, .csv or .zarr")]
-OverwriteOut = Annotated[bool, typer.Option("--overwrite", help="replace an existing --out file (never a sweep store)")]
-TrajectoryPlot = Annotated[Optional[Path], typer.Option("--plot", help="write a space-time + velocity figure (.png, .pdf, .svg)")]

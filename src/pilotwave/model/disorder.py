@@ -42,7 +42,7 @@ from typing import Callable, Sequence
 import numba as nb
 import numpy as np
 
-from ..errors import ParameterError, check_finite
+from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from .base import Model
 from . import full as _full
 from . import lowmemory as _lowmemory
@@ -260,7 +260,7 @@ def check_strength(strength) -> float:
 
 
 def check_seed(seed) -> int:
-    if isinstance(seed, (bool, np.bool_, str, bytes)):
+    if isinstance(seed, NOT_NUMBERS):
         raise ParameterError("seed", seed, "must be an integer in [0, 2^53)")
     try:
         n = int(seed)
@@ -391,9 +391,7 @@ def ensemble(model_factory: Callable[[float, int], Model], seeds: Sequence[int],
     """
     import xarray as xr
 
-    from ..simulation import trajectory
-
-    from ..simulation import check_times
+    from ..simulation import check_times, trajectory
 
     seeds = [check_seed(s) for s in seeds]
     strengths = [check_strength(s) for s in strengths]

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError, check_range
+from ..errors import NOT_NUMBERS, ParameterError, check_range
 
 WAVES = ("sin", "bessel", "bessel-gauss")
 DEFAULT_MODES = {"sin": 1, "bessel": 32, "bessel-gauss": 64}
@@ -97,7 +97,7 @@ def exact_W(wave: str, x, decay: float | None = None) -> np.ndarray:
 
 
 def check_modes(modes) -> int:
-    if isinstance(modes, (bool, str, bytes)):
+    if isinstance(modes, NOT_NUMBERS):
         raise ParameterError("modes", modes, "must be a positive integer")
     try:
         m = int(modes)

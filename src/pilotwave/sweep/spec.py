@@ -22,7 +22,7 @@ import numpy as np
 
 from ..analysis import SWEEPABLE, RunConfig, Thresholds
 from ..analysis.evaluate import point_ic, prepare
-from ..errors import ParameterError, check_finite
+from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from ..model import Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_T_END, DEFAULT_WINDOW
 from ..solvers.presets import resolve_settings
@@ -184,7 +184,7 @@ def _number(label: str, s: str, text: str) -> float:
 
 
 def _finite(label: str, v: object, text: str) -> float:
-    if isinstance(v, (bool, np.bool_, str, bytes)):
+    if isinstance(v, NOT_NUMBERS):
         raise ParameterError("--vary", text, f"{label} = {v!r} is not a number")
     try:
         f = float(v)  # type: ignore[arg-type]
@@ -319,18 +319,14 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
     if ic == "custom" and "X0" not in seen and "X0" not in fixed:
         raise ParameterError("X0", None, "is required with --ic custom: give --X0 VALUE or --vary X0=...")
 
-    if thresholds is not None and not isinstance(thresholds, Thresholds):
-        raise ParameterError("thresholds", thresholds, "must be a pilotwave.analysis.Thresholds")
     settings = resolve_settings(preset, rtol, atol, max_step)
-    for name, flag in (("lyapunov", lyapunov), ("early_exit", early_exit)):
-        if not isinstance(flag, (bool, np.bool_)):
-            raise ParameterError(name, flag, "must be True or False")
     # floats throughout, so that the canonical JSON does not depend on 300 vs 300.0
     config = RunConfig(model=model, ic=ic, perturbation=check_finite("perturbation", perturbation),
                        t_end=check_finite("t_end", t_end), window=check_finite("window", window),
                        dt_out=check_finite("dt_out", dt_out), settings=settings,
-                       lyapunov=bool(lyapunov), thresholds=thresholds or Thresholds(),
-                       early_exit=bool(early_exit))
+                       lyapunov=lyapunov,
+                       thresholds=Thresholds() if thresholds is None else thresholds,
+                       early_exit=early_exit)
     spec = SweepSpec(axes=tuple(axes), fixed=dict(sorted(fixed.items())), config=config)
     check_points(spec)
     return spec

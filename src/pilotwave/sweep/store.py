@@ -386,13 +386,28 @@ def inspect_path(path: Path) -> str:
     return "other"
 
 
+def group_attrs(path: Path) -> dict[str, Any]:
+    """The attributes of the Zarr v3 group at ``path`` ({} for an array); raises OSError or
+    ValueError when there is no readable ``zarr.json``."""
+    meta = json.loads((path / "zarr.json").read_text())
+    return (meta.get("attributes") or {}) if meta.get("node_type") == "group" else {}
+
+
+def is_sweep_store(path: Path) -> bool:
+    """True for a pilotwave sweep store of any format version (never to be replaced by
+    anything but a sweep)."""
+    try:
+        return "pilotwave_format" in group_attrs(path)
+    except (OSError, ValueError):
+        return False
+
+
 def read_attrs(path: Path) -> dict[str, Any]:
     try:
-        meta = json.loads((path / "zarr.json").read_text())
+        attrs = group_attrs(path)
     except (OSError, ValueError) as exc:
         raise StoreError(path, f"store {path} is unreadable ({exc}); use --overwrite to replace it"
                          ) from None
-    attrs = meta.get("attributes", {}) if meta.get("node_type") == "group" else {}
     if attrs.get("pilotwave_format") != STORE_FORMAT or "spec" not in attrs:
         raise StoreError(path, f"store {path} is a Zarr store but not a pilotwave sweep store; "
                                "use --overwrite to replace it")
