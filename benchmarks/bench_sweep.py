@@ -6,8 +6,9 @@ rtol 1e-8 / atol 1e-11. Every tool gets the same rtol/atol and returns the state
 grid dt = 0.1 that the sample-mean velocity needs (pilotwave: computed inside the loop, with
 features and period test, no trajectory kept).
 
-- pilotwave: ``evaluate_points`` (the batch kernel, all threads, features on; Lyapunov on and
-  off), i.e. what a sweep computes per point;
+- pilotwave: ``evaluate_points`` (all threads, features on; Lyapunov on and off), i.e. what a
+  sweep computes per point, through the lane kernel (the default) and through the scalar
+  kernel (one trajectory per thread, the batch kernel before the lanes; same arithmetic);
 - scipy ``solve_ivp`` RK45 and DOP853: a random subsample of ``--sample`` points in one
   process (a user's loop), extrapolated to the grid;
 - numbalsoda ``dop853`` from a numba ``prange`` loop (skipped when numbalsoda is missing: it
@@ -49,7 +50,7 @@ def initial_states(B: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- pilotwave
-def run_pilotwave(A, B, rtol, atol, lyapunov: bool) -> float:
+def run_pilotwave(A, B, rtol, atol, lyapunov: bool, kernel: str = "auto") -> float:
     from pilotwave.analysis import RunConfig, evaluate_points
     from pilotwave.solvers.presets import SolverSettings
 
@@ -57,9 +58,10 @@ def run_pilotwave(A, B, rtol, atol, lyapunov: bool) -> float:
     cfg = RunConfig(settings=settings, lyapunov=lyapunov, t_end=T_END, dt_out=DT)
     pts = {"sigma": 10.0, "r": 10.0, "A": A, "B": B}
     evaluate_points({k: (v[:2] if np.ndim(v) else v) for k, v in pts.items()},
-                    RunConfig(settings=settings, lyapunov=lyapunov, t_end=10.0, dt_out=DT))
+                    RunConfig(settings=settings, lyapunov=lyapunov, t_end=10.0, dt_out=DT),
+                    kernel=kernel)
     t0 = time.perf_counter()
-    evaluate_points(pts, cfg)
+    evaluate_points(pts, cfg, kernel=kernel)
     return time.perf_counter() - t0
 
 
@@ -184,8 +186,12 @@ def main() -> None:
     picks = np.random.default_rng(0).choice(N, size=min(args.sample, N), replace=False)
     skip = set(filter(None, args.skip.split(",")))
     tools = {
-        "pilotwave (features + Lyapunov)": lambda r, a: run_pilotwave(A, B, r, a, True),
-        "pilotwave (features, no Lyapunov)": lambda r, a: run_pilotwave(A, B, r, a, False),
+        "pilotwave lanes (features + Lyapunov)": lambda r, a: run_pilotwave(A, B, r, a, True),
+        "pilotwave lanes (features, no Lyapunov)": lambda r, a: run_pilotwave(A, B, r, a, False),
+        "pilotwave scalar kernel (features + Lyapunov)": lambda r, a: run_pilotwave(
+            A, B, r, a, True, "scalar"),
+        "pilotwave scalar kernel (features, no Lyapunov)": lambda r, a: run_pilotwave(
+            A, B, r, a, False, "scalar"),
         "scipy RK45 (extrapolated)": lambda r, a: run_scipy(A, B, r, a, "RK45", picks),
         "scipy DOP853 (extrapolated)": lambda r, a: run_scipy(A, B, r, a, "DOP853", picks),
         "numbalsoda DOP853, prange": lambda r, a: run_numbalsoda(A, B, r, a),
@@ -202,7 +208,7 @@ def main() -> None:
             rows[name].append(t)
             shown = "n/a" if t is None else f"{t:.2f} s"
             print(f"{name}, rtol {rtol:g}: {shown}", file=sys.stderr, flush=True)
-    base = rows.get("pilotwave (features + Lyapunov)", [None, None])
+    base = rows.get("pilotwave lanes (features + Lyapunov)", [None, None])
     print(f"\n{N} trajectories ({args.grid} x {args.grid}), t = {T_END:g}, samples every {DT:g}\n")
     print("| tool | " + " | ".join(f"traj/s at rtol {r:g}" for r, _ in TOLS) + " | "
           + " | ".join(f"pilotwave speed-up at {r:g}" for r, _ in TOLS) + " |")

@@ -31,6 +31,7 @@ import numba as nb
 import numpy as np
 import pytest
 
+from pilotwave.solvers import explog as E
 from pilotwave.solvers import sincos as S
 
 LIMIT = S.SINCOS_MAX_ARG
@@ -497,3 +498,40 @@ def test_1e8_arguments_within_one_ulp_of_libm():
     print(f"\n1e8 arguments in {dt:.1f} s on {nb.get_num_threads()} thread(s); per category "
           f"(sin, cos): max ulp {worst.tolist()}, differ {differ.tolist()}")
     assert worst.max() <= 1
+
+
+# ---- the controller's log and exp (solvers/explog.py)
+
+@nb.njit(cache=True)
+def _log_exp(x, y, lo, ex):
+    for i in range(x.size):
+        lo[i] = E.log(x[i])
+        ex[i] = E.exp(y[i])
+
+
+def test_log_and_exp_within_one_ulp_of_glibc():
+    """10^6 arguments each: log over the whole normal range and near 1, exp over its clamp
+    range [-700, 700] and near 0 (the controller's arguments lie well inside both)."""
+    rng = np.random.default_rng(11)
+    n = 250_000
+    x = np.concatenate([10.0 ** rng.uniform(-307, 308, n), rng.uniform(0.5, 2.0, n),
+                        1.0 + rng.uniform(-1e-6, 1e-6, n), 2.0 ** rng.integers(-1020, 1020, n)])
+    y = np.concatenate([rng.uniform(-700, 700, n), rng.uniform(-1, 1, n),
+                        rng.uniform(-1e-8, 1e-8, n), rng.integers(-700, 700, n).astype(float)])
+    lo, ex = np.empty_like(x), np.empty_like(y)
+    _log_exp(x, y, lo, ex)
+    for got, ref in ((lo, np.log(x)), (ex, np.exp(y))):
+        d = np.abs(got.view(np.int64) - ref.view(np.int64))
+        assert d.max() <= 1
+        assert (d > 0).mean() < 0.05
+    assert E.exp(-1e6) > 0.0 and np.isfinite(E.exp(1e6))     # clamped, never 0 or inf
+
+
+def test_sin_is_nan_beyond_its_range():
+    @nb.njit
+    def both(x):
+        return S.sin(x), S.cos(x)
+    for x in (LIMIT, -LIMIT, 1e12, np.inf, np.nan):
+        assert all(np.isnan(v) for v in both(x))
+    x = np.nextafter(LIMIT, 0)
+    assert both(x) == S.sincos(x)

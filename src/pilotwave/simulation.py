@@ -178,12 +178,14 @@ class BatchResult:
 def run_batch(model: Model, P: np.ndarray, Y0: np.ndarray, H_MAX: np.ndarray, *, t_end: float,
               t_window: float, settings: SolverSettings, dt_out: float = DEFAULT_DT_OUT,
               lyapunov: bool = True, ring_size: int = DEFAULT_RING,
-              exit_tol: float = 0.0, wavelengths: np.ndarray | None = None) -> BatchResult:
+              exit_tol: float = 0.0, wavelengths: np.ndarray | None = None,
+              kernel: str = "auto") -> BatchResult:
     """Integrate a batch of prepared trajectories in parallel (one per thread, dynamic schedule).
 
     ``P`` (N, n_p) packed parameters, ``Y0`` (N, dim) initial states, ``H_MAX`` (N,) step caps;
     ``exit_tol`` > 0 stops settled periodic orbits early (see ``dopri5.integrate_kernel``;
-    ``wavelengths`` (N,) 2 pi/B, inf for none).
+    ``wavelengths`` (N,) 2 pi/B, inf for none). ``kernel``: "auto" (SIMD lanes for models with
+    strided equations, ``solvers.lanes``), "lanes" or "scalar"; all give the same results.
     """
     P = np.ascontiguousarray(P, dtype=np.float64)
     Y = np.array(Y0, dtype=np.float64, order="C")
@@ -196,6 +198,6 @@ def run_batch(model: Model, P: np.ndarray, Y0: np.ndarray, H_MAX: np.ndarray, *,
         with numba.parallel_chunksize(1):
             integrate_batch(model.rhs, model.jvp, Y, P, t_end, t_window, settings.rtol,
                             settings.atol, H, dt_out, settings.max_steps, lyapunov, feats, rings,
-                            exit_tol, wavelengths)
+                            exit_tol, wavelengths, kernel=kernel)
     return BatchResult(features=feats, maxima=rings, final_state=Y,
                        elapsed_s=time.perf_counter() - t0)

@@ -185,7 +185,8 @@ def _realisation(model, p: np.ndarray, cols: dict[str, np.ndarray], j: int,
     return cache[key], p
 
 
-def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig()) -> dict[str, np.ndarray]:
+def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig(), *,
+                    kernel: str = "auto") -> dict[str, np.ndarray]:
     """Integrate and classify N points; returns named 1-D arrays (plus ``maxima_X`` (N, 16),
     ``displacement`` (N, 12): x(t_k) - x(0) at ``layout.checkpoint_times(t_end)``, and
     ``final_state`` (N, dim)).
@@ -198,6 +199,9 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
     walker: the class then rests on the Lyapunov exponent) are integrated again with them. The
     step sequence does not depend on the variational equations, so the classes are those of a
     run with the exponent everywhere; only periodic and resting points get no exponent (NaN).
+
+    ``kernel`` ("auto", "lanes", "scalar"; see ``solvers.batch.integrate_batch``) changes only
+    the speed: both kernels give bitwise the same results.
     """
     model, P, Y0, H, cols = prepare(points, config)
     B = cols["B"]
@@ -206,7 +210,8 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
         res = run_batch(model, P[rows], Y0[rows], H[rows], t_end=config.t_end,
                         t_window=config.t_window, settings=config.settings,
                         dt_out=config.dt_out, lyapunov=lyapunov, ring_size=DEFAULT_RING,
-                        exit_tol=exit_tolerance(config), wavelengths=wavelength_of(B[rows]))
+                        exit_tol=exit_tolerance(config), wavelengths=wavelength_of(B[rows]),
+                        kernel=kernel)
         return features_from_batch(res, B[rows], config, model.dim)
 
     out = run(slice(None), config.lyapunov)

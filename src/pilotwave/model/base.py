@@ -17,6 +17,10 @@ class Model:
     ``rhs(y, p, out)`` and ``jvp(y, p, v, out)`` (Jacobian times a vector, for the variational
     equations of the Lyapunov exponent) are numba-compiled; ``p`` is a float64 vector built by
     ``pack``. Index 0 of the state is always the particle position x and index 1 its velocity.
+
+    The paper's two models also define their equations on strided storage (``rhs_at``,
+    ``jvp_at`` in their modules, with ``rhs``/``jvp`` the stride-1 case), which lets their
+    batches run in the lane kernel (``solvers.lanes.LANE_MODELS``).
     """
 
     name: str

@@ -42,6 +42,7 @@ from typing import Callable, Sequence
 import numba as nb
 import numpy as np
 
+from ..solvers.sincos import cos, sin
 from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from .base import Model
 from . import full as _full
@@ -136,10 +137,10 @@ def potential_force(x, p, off):
         phi = S * math.pi * a
         dphi = S * math.pi * da
         arg = B * x + phi
-        return math.sin(arg), math.cos(arg) * (B + dphi)
+        return sin(arg), cos(arg) * (B + dphi)
     fac = 1.0 + S * a
-    sb = math.sin(B * x)
-    return fac * sb, S * da * sb + fac * B * math.cos(B * x)
+    sb = sin(B * x)
+    return fac * sb, S * da * sb + fac * B * cos(B * x)
 
 
 @nb.njit(cache=True)
@@ -148,7 +149,7 @@ def _correction(x, p):
     off = int(p[p.shape[0] - 1])
     A, B = p[2], p[3]
     g, dg = potential_force(x, p, off)
-    return A * (g - math.sin(B * x)), A * (dg - B * math.cos(B * x))
+    return A * (g - sin(B * x)), A * (dg - B * cos(B * x))
 
 
 @nb.njit(cache=True, inline="always")

@@ -8,30 +8,49 @@ import numba as nb
 import numpy as np
 
 from ..errors import ParameterError
+from ..solvers.sincos import cos, sin
 from .base import Model
 from .params import InitialCondition, Params
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def rhs_at(Y, i, P, j, D, k, s):
+    """Eq. (3) on strided storage: the state is Y[i + c s], the parameters (sigma, r, A, B)
+    P[j + c s], the derivative goes to D[k + c s]. s = 1 is a plain vector; s = the lane count
+    is one lane of the lane kernel's rows (``solvers.lanes``), so both kernels evaluate the
+    same expressions: x' = X, X' = sigma (Y - X + A sin(B x)), Y' = -XZ + rX - Y, Z' = XY - Z.
+    The sine is ``solvers.sincos.sin`` (below 1 ulp, vectorisable)."""
+    sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
+    x, X, Yw, Z = Y[i], Y[i + s], Y[i + 2 * s], Y[i + 3 * s]
+    D[k] = X
+    D[k + s] = sigma * (Yw - X + A * sin(B * x))
+    D[k + 2 * s] = -X * Z + r * X - Yw
+    D[k + 3 * s] = X * Yw - Z
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def jvp_at(Y, i, P, j, V, m, D, k, s):
+    """The Jacobian of eq. (3) at the state Y[i + c s] applied to the tangent V[m + c s], into
+    D[k + c s] (strided as in ``rhs_at``)."""
+    sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
+    x, X, Yw, Z = Y[i], Y[i + s], Y[i + 2 * s], Y[i + 3 * s]
+    v0, v1, v2, v3 = V[m], V[m + s], V[m + 2 * s], V[m + 3 * s]
+    D[k] = v1
+    D[k + s] = sigma * (v2 - v1 + A * B * cos(B * x) * v0)
+    D[k + 2 * s] = (r - Z) * v1 - v2 - X * v3
+    D[k + 3 * s] = Yw * v1 + X * v2 - v3
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def rhs(y, p, out):
-    """Eq. (3): x' = X, X' = sigma (Y - X + A sin(B x)), Y' = -XZ + rX - Y, Z' = XY - Z."""
-    sigma, r, A, B = p[0], p[1], p[2], p[3]
-    x, X, Y, Z = y[0], y[1], y[2], y[3]
-    out[0] = X
-    out[1] = sigma * (Y - X + A * math.sin(B * x))
-    out[2] = -X * Z + r * X - Y
-    out[3] = X * Y - Z
+    """Eq. (3) for a state vector ``y`` and packed parameters ``p`` (``rhs_at`` with s = 1)."""
+    rhs_at(y, 0, p, 0, out, 0, 1)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def jvp(y, p, v, out):
-    """Jacobian of eq. (3) at ``y`` applied to ``v``."""
-    sigma, r, A, B = p[0], p[1], p[2], p[3]
-    x, X, Y, Z = y[0], y[1], y[2], y[3]
-    out[0] = v[1]
-    out[1] = sigma * (v[2] - v[1] + A * B * math.cos(B * x) * v[0])
-    out[2] = (r - Z) * v[1] - v[2] - X * v[3]
-    out[3] = Y * v[1] + X * v[2] - v[3]
+    """Jacobian of eq. (3) at ``y`` applied to ``v`` (``jvp_at`` with s = 1)."""
+    jvp_at(y, 0, p, 0, v, 0, out, 0, 1)
 
 
 def pack(params: Params) -> np.ndarray:

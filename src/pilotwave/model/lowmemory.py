@@ -9,25 +9,42 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ParameterError
+from ..solvers.sincos import cos, sin
 from .base import Model
 from .params import InitialCondition, Params
 
 INV_E = math.exp(-1.0)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def rhs_at(Y, i, P, j, D, k, s):
+    """Eq. (9) on strided storage (state Y[i + c s], parameters (sigma, r, A, B) P[j + c s],
+    derivative D[k + c s]; see ``full.rhs_at``): x' = v, v' = sigma ((r/e) sin v + A sin(B x) - v)."""
+    sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
+    x, v = Y[i], Y[i + s]
+    D[k] = v
+    D[k + s] = sigma * (r * INV_E * sin(v) + A * sin(B * x) - v)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def jvp_at(Y, i, P, j, V, m, D, k, s):
+    """The Jacobian of eq. (9) at Y[i + c s] applied to V[m + c s], into D[k + c s]."""
+    sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
+    x, v = Y[i], Y[i + s]
+    D[k] = V[m + s]
+    D[k + s] = sigma * (A * B * cos(B * x) * V[m] + (r * INV_E * cos(v) - 1.0) * V[m + s])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def rhs(y, p, out):
-    """Eq. (9): x' = v, v' = sigma ((r/e) sin v + A sin(B x) - v)."""
-    sigma, r, A, B = p[0], p[1], p[2], p[3]
-    out[0] = y[1]
-    out[1] = sigma * (r * INV_E * math.sin(y[1]) + A * math.sin(B * y[0]) - y[1])
+    """Eq. (9) for a state vector (``rhs_at`` with s = 1)."""
+    rhs_at(y, 0, p, 0, out, 0, 1)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def jvp(y, p, v, out):
-    sigma, r, A, B = p[0], p[1], p[2], p[3]
-    out[0] = v[1]
-    out[1] = sigma * (A * B * math.cos(B * y[0]) * v[0] + (r * INV_E * math.cos(y[1]) - 1.0) * v[1])
+    """The Jacobian of eq. (9) at ``y`` applied to ``v`` (``jvp_at`` with s = 1)."""
+    jvp_at(y, 0, p, 0, v, 0, out, 0, 1)
 
 
 def pack(params: Params) -> np.ndarray:

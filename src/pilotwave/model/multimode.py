@@ -30,6 +30,7 @@ import numba as nb
 import numpy as np
 from scipy.optimize import brentq
 
+from ..solvers.sincos import cos, sin
 from ..errors import ParameterError
 from .base import Model
 from .params import InitialCondition, Params
@@ -50,7 +51,7 @@ def rhs(y, p, out):
     for j in range(1, M):
         s += y[2 + 2 * j]
     out[0] = X
-    out[1] = sigma * (s - X + A * math.sin(B * x))
+    out[1] = sigma * (s - X + A * sin(B * x))
     for j in range(M):
         Yj = y[2 + 2 * j]
         Zj = y[3 + 2 * j]
@@ -70,7 +71,7 @@ def jvp(y, p, v, out):
     for j in range(1, M):
         sv += v[2 + 2 * j]
     out[0] = v[1]
-    out[1] = sigma * (sv - v[1] + A * B * math.cos(B * x) * v[0])
+    out[1] = sigma * (sv - v[1] + A * B * cos(B * x) * v[0])
     for j in range(M):
         Yj = y[2 + 2 * j]
         Zj = y[3 + 2 * j]

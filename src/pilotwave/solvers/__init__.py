@@ -1,6 +1,10 @@
-"""Integration: one Dormand-Prince 5(4) kernel, for one trajectory or for a batch."""
+"""Integration: one Dormand-Prince 5(4) method, for one trajectory or for a batch in SIMD lanes."""
 
-from .layout import FEATURE_NAMES
-from .presets import PRESETS, SolverSettings, max_step_for, resolve_settings
+from .cache import clear_stale_kernels
+
+clear_stale_kernels()   # before any kernel is loaded from numba's cache (see solvers.cache)
+
+from .layout import FEATURE_NAMES  # noqa: E402
+from .presets import PRESETS, SolverSettings, max_step_for, resolve_settings  # noqa: E402
 
 __all__ = ["FEATURE_NAMES", "PRESETS", "SolverSettings", "max_step_for", "resolve_settings"]

@@ -165,14 +165,16 @@ def sincos(x: float) -> tuple[float, float]:
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def sin(x: float) -> float:
-    """sin x, branch-free, with an error below 1 ulp for |x| < 2^30 (see ``sincos``)."""
-    return sincos(x)[0]
+    """sin x, branch-free, with an error below 1 ulp for |x| < 2^30 (see ``sincos``), and NaN
+    beyond: a model's equations get a NaN, and its trajectory the status "non-finite", instead
+    of a wrong number."""
+    return sincos(x)[0] if in_range(x) else math.nan
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def cos(x: float) -> float:
-    """cos x, branch-free, with an error below 1 ulp for |x| < 2^30 (see ``sincos``)."""
-    return sincos(x)[1]
+    """cos x, branch-free, with an error below 1 ulp for |x| < 2^30 and NaN beyond (as ``sin``)."""
+    return sincos(x)[1] if in_range(x) else math.nan
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

@@ -1,0 +1,457 @@
+"""The batch kernel in SIMD lanes: L trajectories side by side in one core's vector registers.
+
+``dopri5.integrate_kernel`` integrates one trajectory; its inner loops run over the 2 or 4
+state components, too short for SIMD, and one trajectory per core leaves the core waiting on
+the latency of each operation. Here a worker holds L trajectories (lanes) in
+structure-of-arrays form, one flat float64 buffer ``W`` in which row ``r`` of lane ``l`` is
+``W[r L + l]``, and every inner loop is ``for l in range(L)``, which LLVM vectorises (rows are a
+compile-time constant apart, so it can prove they do not alias).
+
+* Each lane has its own time, step size, error control and accept/reject decision; the
+  decisions are selects, not branches, so every lane runs the same instructions.
+* The arithmetic is the scalar kernel's, expression for expression: the stage helpers and the
+  controller of ``dopri5``, the model's equations through its strided ``rhs_at``/``jvp_at``
+  (the scalar ``rhs`` is ``rhs_at`` with stride 1; the models are listed in LANE_MODELS), ``sincos.sin``/``cos`` and
+  ``explog.log``/``exp``, which vectorise where glibc's functions would not, and no fastmath.
+  So a lane gives bitwise the results of ``integrate_kernel`` for the same trajectory,
+  whatever the lane count, the block size, the thread count or the order of the points.
+* The features of an accepted step (samples, extrema, maxima, early exit) are recorded per lane
+  by the same ``features.record_step`` as in the scalar kernel, from the lane's continuous
+  extension gathered out of the rows; only the step itself runs in lanes.
+* A lane whose trajectory ends (t_end, early exit, or a failure status) is written out and
+  refilled with the next trajectory of its block on the next pass, so lanes do not idle on a
+  slow neighbour; a block is a run of trajectories that one thread takes (``prange``).
+
+Caching: this file inlines code from ``dopri5``, ``features``, ``sincos`` and ``explog``;
+``solvers.cache`` clears the compiled kernels when any of those files changes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..model import full as _full
+from ..model import lowmemory as _lowmemory
+from . import features as F
+from . import layout as L
+from .borrow import borrowed
+from .dopri5 import (LOG_FACOLD_MIN, control, dense_coefficients, error_term, increment,
+                     initial_step, stage2, stage3, stage4, stage5, stage6, step_stop)
+
+LANES = 16
+"""Default lane count: two 256-bit (or 512-bit) vectors per operation, the fastest measured
+(benchmarks/LANES_PROBE.md: 4 and 8 lanes are latency-bound, 32 idle at the batch's end)."""
+BLOCK_PER_LANE = 8
+"""Default block size in trajectories per lane (a block is one thread's unit of work)."""
+
+# The models whose equations run in lanes: (array rhs, strided rhs_at, strided jvp_at). A
+# model's kind is its index + 1, passed as the length of a tuple (``model_token``), so that the
+# equations are selected at compile time. They must be named here, as globals: numba inlines a
+# function it sees as a global, but calls one passed as an argument, and such a call costs the
+# vectorisation of the loop around it and two atomic reference-count updates per array argument
+# (measured: a quarter of the kernel's time).
+LANE_MODELS = ((_full.rhs, _full.rhs_at, _full.jvp_at),
+               (_lowmemory.rhs, _lowmemory.rhs_at, _lowmemory.jvp_at))
+
+
+def lane_kind(rhs) -> int:
+    """The lane kernel's kind of the model with array equations ``rhs`` (0: not in lanes)."""
+    for k, (r, _, _) in enumerate(LANE_MODELS):
+        if rhs is r:
+            return k + 1
+    return 0
+
+
+def model_token(kind: int) -> tuple[float, ...]:
+    return (0.0,) * int(kind)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def lane_rhs(kind, Y, i, P, j, D, k, s):
+    """The ``rhs_at`` of model ``kind`` (a compile-time constant: the other branch is dropped)."""
+    if kind == 1:
+        _full.rhs_at(Y, i, P, j, D, k, s)
+    else:
+        _lowmemory.rhs_at(Y, i, P, j, D, k, s)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def lane_jvp(kind, Y, i, P, j, V, m, D, k, s):
+    """The ``jvp_at`` of model ``kind``."""
+    if kind == 1:
+        _full.jvp_at(Y, i, P, j, V, m, D, k, s)
+    else:
+        _lowmemory.jvp_at(Y, i, P, j, V, m, D, k, s)
+
+
+# Per-lane scalars, rows after the 28 n rows of state, stages and tangent (see ``_rows``).
+S_T, S_H, S_TC, S_LF, S_LREJ, S_LNF, S_LAST, S_ACC, S_ACT, S_DONE, S_STATUS, S_NACC, S_NREJ, \
+    S_HMAX, S_LSUM, S_LTIME, S_TOK, S_HNEXT, S_TNEW, S_TCNEW, S_EXIT = range(21)
+N_SCALARS = 21
+
+
+def lane_token(lanes: int) -> tuple[float, ...]:
+    """The lane-count argument of the kernels: ``lanes`` zeros (a compile-time length)."""
+    lanes = int(lanes)
+    if not 1 <= lanes <= 64:
+        raise ValueError(f"lanes must be between 1 and 64, got {lanes}")
+    return (0.0,) * lanes
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _rows(n):
+    """Row offsets (in rows of L) of the buffer: state Z, compensation C, stage derivatives
+    K1..K7, stage state YS, new state YN, compensated increment DC, tangent V, its stage
+    derivatives V1..V7, stage tangent VS, new tangent VN, dense coefficients RC0..RC4, the
+    scalars (S_*), then the parameters."""
+    Z = 0
+    C = n
+    K = 2 * n           # K_s at K + (s - 1) n
+    YS = 9 * n
+    YN = 10 * n
+    DC = 11 * n
+    V = 12 * n
+    VK = 13 * n         # V_s at VK + (s - 1) n
+    VS = 20 * n
+    VN = 21 * n
+    RC = 22 * n         # RC_q at RC + q n
+    S = 27 * n
+    P = 27 * n + N_SCALARS
+    return Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, rtol, atol, t_end, with_lyapunov, z, k1,
+            v, v1, work, fwork):
+    """Load a trajectory (initial state ``y0``, parameters ``p``) into lane ``l``: FSAL
+    derivative, tangent vector and Hairer's initial step, as ``integrate_kernel`` starts."""
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P = _rows(n)
+    for i in range(n):
+        z[i] = y0[i]
+        v[i] = 1.0 / math.sqrt(n)
+    rhs(z, p, k1)
+    if with_lyapunov:
+        jvp(z, p, v, v1)
+    h = initial_step(rhs, z, p, k1, rtol, atol, h_max, work, fwork)
+    for i in range(n):
+        W[(Z + i) * lanes + l] = z[i]
+        W[(C + i) * lanes + l] = 0.0
+        W[(K + i) * lanes + l] = k1[i]
+        W[(V + i) * lanes + l] = v[i]
+        W[(VK + i) * lanes + l] = v1[i] if with_lyapunov else 0.0
+    for j in range(p.shape[0]):
+        W[(P + j) * lanes + l] = p[j]
+    s = S * lanes + l
+    W[s + S_T * lanes] = 0.0
+    W[s + S_H * lanes] = h
+    W[s + S_TC * lanes] = 0.0
+    W[s + S_LF * lanes] = LOG_FACOLD_MIN
+    W[s + S_LREJ * lanes] = 0.0
+    W[s + S_LNF * lanes] = 0.0
+    W[s + S_LAST * lanes] = 0.0
+    W[s + S_ACC * lanes] = 0.0
+    W[s + S_ACT * lanes] = 1.0
+    W[s + S_DONE * lanes] = 1.0 if t_end <= 0.0 else 0.0
+    W[s + S_STATUS * lanes] = L.STATUS_OK
+    W[s + S_NACC * lanes] = 0.0
+    W[s + S_NREJ * lanes] = 0.0
+    W[s + S_HMAX * lanes] = h_max
+    W[s + S_LSUM * lanes] = 0.0
+    W[s + S_LTIME * lanes] = 0.0
+    W[s + S_TOK * lanes] = 1.0
+    W[s + S_EXIT * lanes] = 0.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _stage(W, lanes, n, q, kind, with_lyapunov):
+    """Stage q (2..6) of every lane: stage state from the rows, derivative into K_q (and the
+    tangent's into V_q)."""
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P = _rows(n)
+    for l in range(lanes):
+        h = W[(S + S_H) * lanes + l]
+        for i in range(n):
+            z = W[(Z + i) * lanes + l]
+            k1 = W[(K + i) * lanes + l]
+            k2 = W[(K + n + i) * lanes + l]
+            k3 = W[(K + 2 * n + i) * lanes + l]
+            k4 = W[(K + 3 * n + i) * lanes + l]
+            k5 = W[(K + 4 * n + i) * lanes + l]
+            if q == 2:
+                ys = stage2(z, h, k1)
+            elif q == 3:
+                ys = stage3(z, h, k1, k2)
+            elif q == 4:
+                ys = stage4(z, h, k1, k2, k3)
+            elif q == 5:
+                ys = stage5(z, h, k1, k2, k3, k4)
+            else:
+                ys = stage6(z, h, k1, k2, k3, k4, k5)
+            W[(YS + i) * lanes + l] = ys
+        lane_rhs(kind, W, YS * lanes + l, W, P * lanes + l, W, (K + (q - 1) * n) * lanes + l,
+                 lanes)
+    if with_lyapunov:
+        for l in range(lanes):
+            h = W[(S + S_H) * lanes + l]
+            for i in range(n):
+                z = W[(V + i) * lanes + l]
+                k1 = W[(VK + i) * lanes + l]
+                k2 = W[(VK + n + i) * lanes + l]
+                k3 = W[(VK + 2 * n + i) * lanes + l]
+                k4 = W[(VK + 3 * n + i) * lanes + l]
+                k5 = W[(VK + 4 * n + i) * lanes + l]
+                if q == 2:
+                    vs = stage2(z, h, k1)
+                elif q == 3:
+                    vs = stage3(z, h, k1, k2)
+                elif q == 4:
+                    vs = stage4(z, h, k1, k2, k3)
+                elif q == 5:
+                    vs = stage5(z, h, k1, k2, k3, k4)
+                else:
+                    vs = stage6(z, h, k1, k2, k3, k4, k5)
+                W[(VS + i) * lanes + l] = vs
+            lane_jvp(kind, W, YS * lanes + l, W, P * lanes + l, W, VS * lanes + l, W,
+                     (VK + (q - 1) * n) * lanes + l, lanes)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
+                    with_lyapunov, FEATS, RINGS, exit_tol, WL, lo, hi, dim, lane, model):
+    """Integrate rows lo..hi-1 of ``Y`` (in place: final states) in len(lane) lanes; the
+    arguments are those of ``dopri5.integrate_batch_kernel`` plus the lane token and the
+    model token (``model_token(lane_kind(rhs))``)."""
+    n = len(dim)
+    kind = len(model)
+    lanes = len(lane)
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P0 = _rows(n)
+    n_p = P.shape[1]
+    W = np.zeros((P0 + n_p) * lanes)
+    idx = np.full(lanes, -1, np.int64)
+    acc = np.zeros((lanes, F.N_ACC))
+    detect = exit_tol > 0.0
+    dring = np.empty((lanes, F.EXIT_RING if detect else 0, n + 1))
+    no_samples = np.empty((0, n))
+    # scalar scratch: a lane's state, derivative, tangent, continuous extension
+    z = np.empty(n)
+    k1 = np.empty(n)
+    v = np.empty(n)
+    v1 = np.empty(n)
+    work = np.empty(n)
+    fwork = np.empty(n)
+    yn = np.empty(n)
+    rc = np.empty((5, n))
+    roots = np.empty(6)
+    signs = np.empty(6)
+    fmax = float(max_steps)
+    # the arrays of the per-step feature call, without reference counts (see ``borrow``)
+    acc_b, FEATS_b, RINGS_b, dring_b, z_b, yn_b, rc_b, roots_b, signs_b, none_b = (
+        borrowed(acc), borrowed(FEATS), borrowed(RINGS), borrowed(dring), borrowed(z),
+        borrowed(yn), borrowed(rc), borrowed(roots), borrowed(signs), borrowed(no_samples))
+
+    nxt = lo
+    active = 0
+    for l in range(lanes):
+        if nxt < hi:
+            _refill(W, l, lanes, n, rhs, jvp, Y[nxt], P[nxt], H_MAX[nxt], rtol, atol, t_end,
+                    with_lyapunov, z, k1, v, v1, work, fwork)
+            F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], t_end, t_window,
+                             dt_out)
+            idx[l] = nxt
+            nxt += 1
+            active += 1
+    while active > 0:
+        # ---- lanes that stop before this attempt (step budget, underflow) or have ended
+        n_done = 0
+        for l in range(lanes):
+            s = S * lanes + l
+            status = step_stop(W[s + S_T * lanes], W[s + S_H * lanes], t_end,
+                               W[s + S_NACC * lanes] + W[s + S_NREJ * lanes], fmax,
+                               W[s + S_LNF * lanes] != 0.0)
+            live = W[s + S_ACT * lanes] != 0.0
+            stop = live and W[s + S_DONE * lanes] == 0.0 and status != L.STATUS_OK
+            W[s + S_STATUS * lanes] = status if stop else W[s + S_STATUS * lanes]
+            done = live and (stop or W[s + S_DONE * lanes] != 0.0)
+            W[s + S_DONE * lanes] = 1.0 if done else 0.0
+            n_done += 1 if done else 0
+        if n_done > 0:
+            for l in range(lanes):
+                s = S * lanes + l
+                if W[s + S_DONE * lanes] == 0.0:
+                    continue
+                j = idx[l]
+                for i in range(n):
+                    Y[j, i] = W[(Z + i) * lanes + l]
+                acc[l, F.ACC_LYAP_SUM] = W[s + S_LSUM * lanes]
+                acc[l, F.ACC_LYAP_TIME] = W[s + S_LTIME * lanes]
+                acc[l, F.ACC_TANGENT_OK] = W[s + S_TOK * lanes]
+                F.features_finish(acc, l, FEATS, j, RINGS, dring, l, Y[j, 0],
+                                  W[s + S_STATUS * lanes], W[s + S_NACC * lanes],
+                                  W[s + S_NREJ * lanes], W[s + S_T * lanes], t_end, t_window,
+                                  dt_out, with_lyapunov)
+                if nxt < hi:
+                    _refill(W, l, lanes, n, rhs, jvp, Y[nxt], P[nxt], H_MAX[nxt], rtol, atol,
+                            t_end, with_lyapunov, z, k1, v, v1, work, fwork)
+                    F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], t_end,
+                                     t_window, dt_out)
+                    idx[l] = nxt
+                    nxt += 1
+                else:
+                    W[s + S_ACT * lanes] = 0.0
+                    W[s + S_DONE * lanes] = 0.0
+                    active -= 1
+            continue        # the refilled lanes are checked before their first attempt
+        # ---- the last step is clipped to end exactly at t_end
+        for l in range(lanes):
+            s = S * lanes + l
+            t = W[s + S_T * lanes]
+            h = W[s + S_H * lanes]
+            last = t + h >= t_end
+            W[s + S_H * lanes] = (t_end - t) + W[s + S_TC * lanes] if last else h
+            W[s + S_LAST * lanes] = 1.0 if last else 0.0
+        # ---- stages 2-6, then the 5th-order solution and the FSAL stage
+        _stage(W, lanes, n, 2, kind, with_lyapunov)
+        _stage(W, lanes, n, 3, kind, with_lyapunov)
+        _stage(W, lanes, n, 4, kind, with_lyapunov)
+        _stage(W, lanes, n, 5, kind, with_lyapunov)
+        _stage(W, lanes, n, 6, kind, with_lyapunov)
+        for l in range(lanes):
+            h = W[(S + S_H) * lanes + l]
+            for i in range(n):
+                dc = increment(h, W[(K + i) * lanes + l], W[(K + 2 * n + i) * lanes + l],
+                               W[(K + 3 * n + i) * lanes + l], W[(K + 4 * n + i) * lanes + l],
+                               W[(K + 5 * n + i) * lanes + l]) - W[(C + i) * lanes + l]
+                W[(DC + i) * lanes + l] = dc
+                W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
+            lane_rhs(kind, W, YN * lanes + l, W, P0 * lanes + l, W, (K + 6 * n) * lanes + l,
+                     lanes)
+        if with_lyapunov:
+            for l in range(lanes):
+                h = W[(S + S_H) * lanes + l]
+                for i in range(n):
+                    W[(VN + i) * lanes + l] = W[(V + i) * lanes + l] + increment(
+                        h, W[(VK + i) * lanes + l], W[(VK + 2 * n + i) * lanes + l],
+                        W[(VK + 3 * n + i) * lanes + l], W[(VK + 4 * n + i) * lanes + l],
+                        W[(VK + 5 * n + i) * lanes + l])
+                lane_jvp(kind, W, YN * lanes + l, W, P0 * lanes + l, W, VN * lanes + l, W,
+                         (VK + 6 * n) * lanes + l, lanes)
+        # ---- error norm, controller, and the accepted step's time and continuous extension
+        for l in range(lanes):
+            s = S * lanes + l
+            h = W[s + S_H * lanes]
+            esum = 0.0
+            for i in range(n):
+                esum += error_term(W[(Z + i) * lanes + l], W[(YN + i) * lanes + l], h,
+                                   W[(K + i) * lanes + l], W[(K + 2 * n + i) * lanes + l],
+                                   W[(K + 3 * n + i) * lanes + l],
+                                   W[(K + 4 * n + i) * lanes + l],
+                                   W[(K + 5 * n + i) * lanes + l],
+                                   W[(K + 6 * n + i) * lanes + l], rtol, atol)
+            ok, nonfinite, h_next, lf_next = control(esum / n, W[s + S_LF * lanes], h)
+            live = W[s + S_ACT * lanes] != 0.0
+            accept = live and ok
+            reject = live and not ok
+            t = W[s + S_T * lanes]
+            tc = W[s + S_TC * lanes]
+            last = W[s + S_LAST * lanes] != 0.0
+            dt_c = h - tc
+            t_new = t + dt_c
+            W[s + S_TNEW * lanes] = t_end if last else t_new
+            W[s + S_TCNEW * lanes] = tc if last else (t_new - t) - dt_c
+            W[s + S_ACC * lanes] = 1.0 if accept else 0.0
+            W[s + S_HNEXT * lanes] = h_next
+            W[s + S_H * lanes] = h_next if reject else h
+            W[s + S_LF * lanes] = lf_next if accept else W[s + S_LF * lanes]
+            W[s + S_LNF * lanes] = (1.0 if nonfinite else 0.0) if live else W[s + S_LNF * lanes]
+            W[s + S_LREJ * lanes] = 1.0 if reject else W[s + S_LREJ * lanes]
+            W[s + S_NACC * lanes] += 1.0 if accept else 0.0
+            W[s + S_NREJ * lanes] += 1.0 if reject else 0.0
+            for i in range(n):
+                c0, c1, c2, c3, c4 = dense_coefficients(
+                    W[(Z + i) * lanes + l], W[(YN + i) * lanes + l], h, W[(K + i) * lanes + l],
+                    W[(K + 2 * n + i) * lanes + l], W[(K + 3 * n + i) * lanes + l],
+                    W[(K + 4 * n + i) * lanes + l], W[(K + 5 * n + i) * lanes + l],
+                    W[(K + 6 * n + i) * lanes + l])
+                W[(RC + i) * lanes + l] = c0
+                W[(RC + n + i) * lanes + l] = c1
+                W[(RC + 2 * n + i) * lanes + l] = c2
+                W[(RC + 3 * n + i) * lanes + l] = c3
+                W[(RC + 4 * n + i) * lanes + l] = c4
+        # ---- features of the accepted steps, lane by lane (the same code as the scalar kernel)
+        for l in range(lanes):
+            s = S * lanes + l
+            if W[s + S_ACC * lanes] == 0.0:
+                continue
+            for i in range(n):
+                z_b[i] = W[(Z + i) * lanes + l]
+                yn_b[i] = W[(YN + i) * lanes + l]
+                for q in range(5):
+                    rc_b[q, i] = W[(RC + q * n + i) * lanes + l]
+            j = idx[l]
+            exited = F.record_step(acc_b, l, rc_b, z_b, yn_b, W[s + S_T * lanes],
+                                   W[s + S_TNEW * lanes], W[s + S_H * lanes],
+                                   W[s + S_LAST * lanes] != 0.0, t_end, t_window, dt_out, none_b,
+                                   FEATS_b, j, RINGS_b, dring_b, l, roots_b, signs_b, exit_tol,
+                                   WL[j])
+            W[s + S_EXIT * lanes] = 1.0 if exited else 0.0
+        # ---- renormalise the tangent vectors of the accepted lanes (before t and h move on)
+        if with_lyapunov:
+            for l in range(lanes):
+                s = S * lanes + l
+                accept = W[s + S_ACC * lanes] != 0.0
+                nrm = 0.0
+                for i in range(n):
+                    vi = W[(VN + i) * lanes + l] if accept else W[(V + i) * lanes + l]
+                    W[(V + i) * lanes + l] = vi
+                    if accept:
+                        W[(VK + i) * lanes + l] = W[(VK + 6 * n + i) * lanes + l]
+                    nrm += vi * vi
+                lsum, ltime, ok, scale = F.tangent_growth(
+                    math.sqrt(nrm), W[s + S_T * lanes], W[s + S_TNEW * lanes],
+                    W[s + S_H * lanes], t_window, W[s + S_LSUM * lanes], W[s + S_LTIME * lanes],
+                    W[s + S_TOK * lanes] != 0.0)
+                if accept:
+                    W[s + S_LSUM * lanes] = lsum
+                    W[s + S_LTIME * lanes] = ltime
+                    W[s + S_TOK * lanes] = 1.0 if ok else 0.0
+                    for i in range(n):
+                        W[(V + i) * lanes + l] *= scale
+                        W[(VK + i) * lanes + l] *= scale
+        # ---- advance the accepted lanes (FSAL)
+        for l in range(lanes):
+            s = S * lanes + l
+            accept = W[s + S_ACC * lanes] != 0.0
+            for i in range(n):
+                zi = W[(Z + i) * lanes + l]
+                yni = W[(YN + i) * lanes + l]
+                if accept:
+                    W[(C + i) * lanes + l] = (yni - zi) - W[(DC + i) * lanes + l]
+                    W[(Z + i) * lanes + l] = yni
+                    W[(K + i) * lanes + l] = W[(K + 6 * n + i) * lanes + l]
+            h = W[s + S_H * lanes]
+            ended = accept and (W[s + S_LAST * lanes] != 0.0 or W[s + S_EXIT * lanes] != 0.0)
+            lrej = W[s + S_LREJ * lanes] != 0.0
+            h_next = W[s + S_HNEXT * lanes]
+            h_acc = min(min(h_next, h) if lrej else h_next, W[s + S_HMAX * lanes])
+            go_on = accept and not ended
+            W[s + S_H * lanes] = h_acc if go_on else h
+            W[s + S_LREJ * lanes] = 0.0 if go_on else W[s + S_LREJ * lanes]
+            if accept:
+                W[s + S_T * lanes] = W[s + S_TNEW * lanes]
+                W[s + S_TC * lanes] = W[s + S_TCNEW * lanes]
+            W[s + S_DONE * lanes] = 1.0 if ended else W[s + S_DONE * lanes]
+
+
+@nb.njit(cache=True, parallel=True, error_model="numpy")
+def integrate_lanes_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
+                           max_steps, with_lyapunov, FEATS, RINGS, exit_tol, WL, block, dim, lane,
+                           model):
+    """``integrate_block`` over blocks of ``block`` rows in a ``prange`` loop."""
+    N = Y.shape[0]
+    n_blocks = (N + block - 1) // block
+    for b in nb.prange(n_blocks):
+        integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
+                        with_lyapunov, FEATS, RINGS, exit_tol, WL, b * block,
+                        min(N, (b + 1) * block), dim, lane, model)

@@ -1,0 +1,174 @@
+"""The lane kernel (solvers/lanes.py) against the scalar kernel (solvers/dopri5.py).
+
+Both evaluate the same expressions in the same order (the stage helpers, the controller and
+the model's strided equations are shared, there is no fastmath), so a trajectory must come out
+bitwise the same from either, whatever the lane count, block size, thread count or order of the
+points. The 32 x 32 classification check of issue 5 is the same statement on classes.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numba
+import numpy as np
+import pytest
+
+from pilotwave.analysis.evaluate import RunConfig, exit_tolerance, features_from_batch, prepare
+from pilotwave.analysis.periodicity import wavelength_of
+from pilotwave.model import Params, get_model
+from pilotwave.model.multimode import multimode_model
+from pilotwave.simulation import DEFAULT_RING, run_batch
+from pilotwave.solvers import layout as L
+from pilotwave.solvers import lanes as LN
+from pilotwave.solvers.batch import integrate_batch
+from pilotwave.solvers.dopri5 import dim_token
+from pilotwave.solvers.presets import resolve_settings
+
+
+def _grid(model, n=6):
+    A, B = np.meshgrid(np.linspace(0.05, 2.0, n), np.linspace(0.2, 9.0, n), indexing="ij")
+    A, B = A.ravel(), B.ravel()
+    P = np.stack([np.full_like(A, 10.0), np.full_like(A, 10.0), A, B], 1)
+    Y = np.zeros((A.size, model.dim))
+    Y[:, 0] = np.pi / B
+    Y[::5, 1] = 0.3         # some moving starts, so that not every lane starts at rest
+    return P, Y, B
+
+
+def _run(model, P, Y, B, *, kernel, lyapunov, exit_tol, lanes=LN.LANES, block=None,
+         t_end=300.0, preset="default", order=None):
+    s = resolve_settings(preset)
+    order = np.arange(len(B)) if order is None else order
+    F = np.zeros((len(B), L.N_FEATURES))
+    R = np.full((len(B), 16, model.dim + 1), np.nan)
+    Yk = Y[order].copy()
+    integrate_batch(model.rhs, model.jvp, Yk, P[order].copy(), t_end, 0.5 * t_end, s.rtol, s.atol,
+                    np.full(len(B), 0.1 * t_end), 0.1, 10**7, lyapunov, F, R, exit_tol,
+                    2 * np.pi / B[order], kernel=kernel, lanes=lanes, block=block)
+    inv = np.argsort(order)
+    return F[inv], R[inv], Yk[inv]
+
+
+def _assert_same(a, b):
+    for x, y, name in zip(a, b, ("features", "rings", "final states")):
+        np.testing.assert_array_equal(x, y, err_msg=name)
+
+
+@pytest.mark.parametrize("model_name", ["full", "lowmemory"])
+@pytest.mark.parametrize("lyapunov,exit_tol", [(True, 0.0), (False, 0.0), (True, 1e-4)])
+def test_lanes_bitwise_equal_to_scalar(model_name, lyapunov, exit_tol):
+    model = get_model(model_name)
+    P, Y, B = _grid(model)
+    scalar = _run(model, P, Y, B, kernel="scalar", lyapunov=lyapunov, exit_tol=exit_tol)
+    lanes = _run(model, P, Y, B, kernel="lanes", lyapunov=lyapunov, exit_tol=exit_tol)
+    _assert_same(scalar, lanes)
+    F = scalar[0]
+    assert np.all(F[:, L.STATUS] == 0) and np.all(F[:, L.STEPS_ACCEPTED] > 100)
+    if lyapunov and not exit_tol:
+        assert np.all(np.isfinite(F[:, L.LYAPUNOV]))
+    if exit_tol:    # the early exit did stop some trajectories (so that path is compared too)
+        assert np.any(F[:, L.T_FINAL] < 300.0)
+
+
+def test_lanes_independent_of_width_block_threads_and_order():
+    model = get_model("full")
+    P, Y, B = _grid(model, 7)
+    ref = _run(model, P, Y, B, kernel="lanes", lyapunov=True, exit_tol=0.0)
+    perm = np.random.default_rng(3).permutation(len(B))
+    # (each lane count is a kernel of its own: about 70 s to compile, so two of them here)
+    for lanes, block in ((4, 5), (16, 1000), (16, 16)):
+        _assert_same(ref, _run(model, P, Y, B, kernel="lanes", lyapunov=True, exit_tol=0.0,
+                               lanes=lanes, block=block, order=perm))
+    threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = _run(model, P, Y, B, kernel="lanes", lyapunov=True, exit_tol=0.0, block=8)
+    finally:
+        numba.set_num_threads(threads)
+    _assert_same(ref, one)
+
+
+def test_lanes_tight_tolerance_and_failures_match_scalar():
+    """At the reference tolerance, and for rows that end in a failure status (a step budget
+    too small, a non-finite start), the lanes report what the scalar kernel reports."""
+    model = get_model("full")
+    P, Y, B = _grid(model, 4)
+    for preset in ("reference",):
+        _assert_same(_run(model, P, Y, B, kernel="scalar", lyapunov=True, exit_tol=0.0,
+                          preset=preset, t_end=100.0),
+                     _run(model, P, Y, B, kernel="lanes", lyapunov=True, exit_tol=0.0,
+                          preset=preset, t_end=100.0))
+    s = resolve_settings("default")
+    Y[3, 1] = np.inf
+    out = {}
+    for kernel in ("scalar", "lanes"):
+        F = np.zeros((len(B), L.N_FEATURES))
+        R = np.full((len(B), 4, 5), np.nan)
+        Yk = Y.copy()
+        integrate_batch(model.rhs, model.jvp, Yk, P, 100.0, 50.0, s.rtol, s.atol,
+                        np.full(len(B), 10.0), 0.1, 500, True, F, R, kernel=kernel)
+        out[kernel] = (F, R, Yk)
+    _assert_same(out["scalar"], out["lanes"])
+    status = out["lanes"][0][:, L.STATUS]
+    assert status[3] == L.STATUS_NONFINITE and np.all(np.delete(status, 3) == L.STATUS_MAX_STEPS)
+
+
+def test_lanes_classify_a_32x32_grid_as_the_scalar_kernel():
+    """Issue 5's check: the (A, B) grid at sigma = r = 10 from rest, paper settings (t_end 2000,
+    features and Lyapunov exponent): every class, flag and exponent the same."""
+    A, B = np.meshgrid(np.linspace(0.05, 2.0, 32), np.linspace(0.1, 10.0, 32), indexing="ij")
+    config = RunConfig()
+    model, P, Y0, H, cols = prepare({"A": A.ravel(), "B": B.ravel(), "sigma": 10.0, "r": 10.0},
+                                    config)
+    out = {}
+    for kernel in ("scalar", "lanes"):
+        res = run_batch(model, P, Y0, H, t_end=config.t_end, t_window=config.t_window,
+                        settings=config.settings, dt_out=config.dt_out, lyapunov=True,
+                        ring_size=DEFAULT_RING, exit_tol=exit_tolerance(config),
+                        wavelengths=wavelength_of(cols["B"]), kernel=kernel)
+        out[kernel] = features_from_batch(res, cols["B"], config, model.dim)
+    differ = np.flatnonzero(out["scalar"]["behavior"] != out["lanes"]["behavior"])
+    assert differ.size == 0, [(A.ravel()[i], B.ravel()[i]) for i in differ]
+    for name in ("flags", "lyapunov", "mean_velocity", "period", "steps_accepted"):
+        np.testing.assert_array_equal(out["scalar"][name], out["lanes"][name], err_msg=name)
+    assert len(np.unique(out["lanes"]["behavior"])) >= 3      # the grid is not trivial
+
+
+def test_lane_loops_are_vectorised():
+    """The generated code of the lane kernel: packed double-precision arithmetic (the lane loops
+    vectorised) and no call to libm's sin (the equations' sine is inlined). Guards against the
+    regressions measured while building it (a model function left as a call)."""
+    model = get_model("full")
+    N = 20
+    Y = np.zeros((N, 4))
+    Y[:, 0] = 1.0
+    P = np.tile([10.0, 10.0, 1.0, 5.0], (N, 1))
+    F = np.zeros((N, L.N_FEATURES))
+    R = np.full((N, 4, 5), np.nan)
+    args = (model.rhs, model.jvp, Y, P, 5.0, 2.5, 1e-3, 1e-6, np.full(N, 1.0), 0.1, 10**6,
+            True, F, R, 0.0, np.full(N, np.inf), 0, N, dim_token(4), LN.lane_token(16),
+            LN.model_token(LN.lane_kind(model.rhs)))
+    LN.integrate_block(*args)
+    sig = [s for s in LN.integrate_block.signatures if len(s[-2]) == 16 and len(s[-3]) == 4][0]
+    asm = LN.integrate_block.inspect_asm(sig)
+    packed = len(re.findall(r"\bv\w+pd\s[^\n]*[yz]mm", asm))
+    assert packed > 500, packed
+    assert not re.search(r"\bsin\b", asm)
+    assert LN.lane_kind(get_model("full").rhs) == 1 and LN.lane_kind(get_model("lowmemory").rhs) == 2
+
+
+def test_kernel_choice_errors():
+    model = multimode_model("sin")
+    Y = np.zeros((2, model.dim))
+    P = np.tile(model.pack(Params(A=1.0, B=2.0, sigma=10.0, r=10.0)), (2, 1))
+    F = np.zeros((2, L.N_FEATURES))
+    R = np.full((2, 4, model.dim + 1), np.nan)
+    with pytest.raises(ValueError, match="LANE_MODELS"):
+        integrate_batch(model.rhs, model.jvp, Y, P, 1.0, 0.5, 1e-3, 1e-6, np.ones(2), 0.1, 1000,
+                        False, F, R, kernel="lanes")
+    with pytest.raises(ValueError, match="kernel"):
+        integrate_batch(model.rhs, model.jvp, Y, P, 1.0, 0.5, 1e-3, 1e-6, np.ones(2), 0.1, 1000,
+                        False, F, R, kernel="simd")
+    with pytest.raises(ValueError, match="lanes"):
+        LN.lane_token(0)
