@@ -204,6 +204,19 @@ def test_custom_x0_beyond_resolution_is_refused() -> None:
                         RunConfig(ic="custom", t_end=20.0))
 
 
+def test_phase_beyond_the_sine_range_is_refused_and_reported() -> None:
+    """B x0 >= 2^29 is refused up front (the kernels' sine is exact below 2^30, NaN beyond);
+    a run that still gets there ends with status non-finite, never with a wrong number."""
+    with pytest.raises(ParameterError, match="wavelength"):
+        evaluate_points({"sigma": 10.0, "r": 10.0, "A": 1.0, "B": 2.0, "x0": 3e8, "X0": 0.0},
+                        RunConfig(ic="custom", t_end=20.0))
+    from pilotwave.simulation import trajectory
+    from pilotwave.model import Params
+    tr = trajectory(Params(A=1.0, B=1.0, sigma=10.0, r=10.0), "stationary", t_end=20.0,
+                    y0=np.array([2.0**30, 0.0, 0.0, 0.0]))
+    assert tr.feature("status") == 1     # non-finite
+
+
 def test_booleans_and_strings_are_refused_in_arrays() -> None:
     from pilotwave.stability import critical_r
     from pilotwave.sweep import make_spec

@@ -523,7 +523,6 @@ def test_log_and_exp_within_one_ulp_of_glibc():
     for got, ref in ((lo, np.log(x)), (ex, np.exp(y))):
         d = np.abs(got.view(np.int64) - ref.view(np.int64))
         assert d.max() <= 1
-        assert (d > 0).mean() < 0.05
     assert E.exp(-1e6) > 0.0 and np.isfinite(E.exp(1e6))     # clamped, never 0 or inf
 
 

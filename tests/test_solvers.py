@@ -472,7 +472,8 @@ def test_runtime_and_static_dimension_kernels_agree_bitwise():
         feats = np.zeros(L.N_FEATURES)
         ring = np.full((16, 5), np.nan)
         D.integrate_kernel(FULL.rhs, FULL.jvp, y, FULL.pack(p), 50.0, 25.0, 1e-6, 1e-9, 0.06,
-                           0.1, 10**7, True, samples, feats, ring, 0.0, np.inf, dim)
+                           0.1, 10**7, True, samples, feats[None], ring[None], 0, 0.0, np.inf,
+                           dim)
         out.append((y, samples, feats, ring))
     for a, b in zip(*out):
         assert np.array_equal(a, b, equal_nan=True)

@@ -47,6 +47,9 @@ class Params:
 # largest |initial position|: a double's spacing is 1.2e-4 at 1e12 (x of a walker after a run
 # is resolved to better than 1e-7 of its displacement), 2 at 1e16 (the motion is lost)
 MAX_POSITION = 1e12
+# largest |B x0|: the kernels' sine is exact below 2^30 (solvers/sincos.py) and NaN beyond; half
+# of that leaves the motion of any run of practical length room
+MAX_PHASE = 2.0**29
 
 
 def require_positive_B(B: float) -> float:
@@ -97,6 +100,11 @@ class InitialCondition:
             if not abs(x0) <= MAX_POSITION:
                 raise ParameterError("x0", x0, f"must satisfy |x0| <= {MAX_POSITION:g} (beyond, "
                                      "floating point cannot resolve the particle's motion)")
+            if not abs(params.B * x0) < MAX_PHASE:
+                raise ParameterError("x0", x0, f"puts the potential's phase B x0 = "
+                                     f"{params.B * x0:.3g} beyond {MAX_PHASE:.3g}, outside the "
+                                     "range of the kernels' sine: shift x0 by a multiple of the "
+                                     "wavelength 2 pi/B (the potential is periodic)")
             return x0
         x0 = math.pi / require_positive_B(params.B)
         if not x0 <= MAX_POSITION:

@@ -162,6 +162,16 @@ def control(err2, lfacold, h):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def all_finite(y):
+    """True when every component of the vector ``y`` is finite (a start that is not ends as
+    STATUS_NONFINITE, not as a step-size underflow)."""
+    ok = True
+    for i in range(y.shape[0]):
+        ok = ok and y[i] - y[i] == 0.0
+    return ok
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def step_stop(t, h, t_end, steps, max_steps, last_nonfinite):
     """The status that ends a trajectory before its next attempt (STATUS_OK: go on): the step
     budget, or a step-size underflow (h below 16 ulp of t, of min(1, t_end) at the start, or h
@@ -281,7 +291,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     rejected = 0
     lfacold = LOG_FACOLD_MIN  # log of Hairer's facold, max(err_previous, 1e-4)
     last_rejected = False
-    last_nonfinite = False
+    last_nonfinite = not all_finite(z)
     done = t_end <= 0.0
 
     while not done:

@@ -38,8 +38,8 @@ from ..model import lowmemory as _lowmemory
 from . import features as F
 from . import layout as L
 from .borrow import borrowed
-from .dopri5 import (LOG_FACOLD_MIN, control, dense_coefficients, error_term, increment,
-                     initial_step, stage2, stage3, stage4, stage5, stage6, step_stop)
+from .dopri5 import (LOG_FACOLD_MIN, all_finite, control, dense_coefficients, error_term,
+                     increment, initial_step, stage2, stage3, stage4, stage5, stage6, step_stop)
 
 LANES = 16
 """Default lane count: two 256-bit (or 512-bit) vectors per operation, the fastest measured
@@ -150,7 +150,7 @@ def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, rtol, atol, t_end, with_lyap
     W[s + S_TC * lanes] = 0.0
     W[s + S_LF * lanes] = LOG_FACOLD_MIN
     W[s + S_LREJ * lanes] = 0.0
-    W[s + S_LNF * lanes] = 0.0
+    W[s + S_LNF * lanes] = 0.0 if all_finite(z) else 1.0
     W[s + S_LAST * lanes] = 0.0
     W[s + S_ACC * lanes] = 0.0
     W[s + S_ACT * lanes] = 1.0
