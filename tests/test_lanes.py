@@ -149,7 +149,7 @@ def test_lane_loops_are_vectorised():
     F = np.zeros((N, L.N_FEATURES))
     R = np.full((N, 4, 5), np.nan)
     args = (model.rhs, model.jvp, Y, P, 5.0, 2.5, 1e-3, 1e-6, np.full(N, 1.0), 0.1, 10**6,
-            True, F, R, 0.0, np.full(N, np.inf), 0, N, dim_token(4), LN.lane_token(16),
+            True, F, R, 0.0, np.full(N, np.inf), 0, N, 1, dim_token(4), LN.lane_token(16),
             LN.model_token(LN.lane_kind(model.rhs)))
     LN.integrate_block(*args)
     sig = [s for s in LN.integrate_block.signatures if len(s[-2]) == 16 and len(s[-3]) == 4][0]

@@ -219,8 +219,10 @@ def _stage(W, lanes, n, q, kind, with_lyapunov):
 
 @nb.njit(cache=True, error_model="numpy")
 def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
-                    with_lyapunov, FEATS, RINGS, exit_tol, WL, lo, hi, dim, lane, model):
-    """Integrate rows lo..hi-1 of ``Y`` (in place: final states) in len(lane) lanes; the
+                    with_lyapunov, FEATS, RINGS, exit_tol, WL, lo, hi, step, dim, lane, model):
+    """Integrate rows lo, lo + step, ... below hi of ``Y`` (in place: final states) in
+    len(lane) lanes (a strided block: every block gets a sample of the whole batch, so that
+    the threads' blocks take similar times whatever the order of the points); the
     arguments are those of ``dopri5.integrate_batch_kernel`` plus the lane token and the
     model token (``model_token(lane_kind(rhs))``)."""
     n = len(dim)
@@ -251,7 +253,8 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
         borrowed(acc), borrowed(FEATS), borrowed(RINGS), borrowed(dring), borrowed(z),
         borrowed(yn), borrowed(rc), borrowed(roots), borrowed(signs), borrowed(no_samples))
 
-    nxt = lo
+    nxt = np.int64(lo)        # (a prange index is unsigned: int64 + uint64 is float64)
+    step = np.int64(step)
     active = 0
     for l in range(lanes):
         if nxt < hi:
@@ -260,7 +263,7 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
             F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], t_end, t_window,
                              dt_out)
             idx[l] = nxt
-            nxt += 1
+            nxt += step
             active += 1
     while active > 0:
         # ---- lanes that stop before this attempt (step budget, underflow) or have ended
@@ -297,7 +300,7 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
                     F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], t_end,
                                      t_window, dt_out)
                     idx[l] = nxt
-                    nxt += 1
+                    nxt += step
                 else:
                     W[s + S_ACT * lanes] = 0.0
                     W[s + S_DONE * lanes] = 0.0
@@ -448,10 +451,11 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
 def integrate_lanes_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
                            max_steps, with_lyapunov, FEATS, RINGS, exit_tol, WL, block, dim, lane,
                            model):
-    """``integrate_block`` over blocks of ``block`` rows in a ``prange`` loop."""
+    """``integrate_block`` over blocks of about ``block`` rows (block b: rows b, b + n_blocks,
+    ...) in a ``prange`` loop."""
     N = Y.shape[0]
     n_blocks = (N + block - 1) // block
     for b in nb.prange(n_blocks):
         integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
-                        with_lyapunov, FEATS, RINGS, exit_tol, WL, b * block,
-                        min(N, (b + 1) * block), dim, lane, model)
+                        with_lyapunov, FEATS, RINGS, exit_tol, WL, b, N, n_blocks, dim, lane,
+                        model)
