@@ -1,6 +1,7 @@
-"""The Dormand-Prince 5(4) kernel: one trajectory, features computed while integrating.
+"""The Dormand-Prince 5(4) kernel: one trajectory, features computed while integrating, and
+the arithmetic of a step that the lane kernel (``lanes``) shares with it.
 
-This is the only integrator in pilotwave. It is the method of MATLAB's ode45 (the paper's
+This is the only integration method in pilotwave. It is the method of MATLAB's ode45 (the paper's
 solver), implemented after Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4 and their
 ``dopri5.f``:
 
@@ -23,7 +24,12 @@ has arrays of its own). Nothing here raises (numba's ``error_model="numpy"``: a 
 zero gives inf/NaN, as in IEEE arithmetic, instead of an exception): failures are reported
 through the STATUS feature (a non-finite state, or a step-size underflow, ends that trajectory
 only). ``integrate`` and ``batch.integrate_batch`` are the Python entry points; numba code may
-call ``integrate_kernel`` directly, with ``dim_token(n)`` as the last argument.
+call ``integrate_kernel`` directly, with ``dim_token(n)`` as the last argument. Every expression
+of a step is a pointwise helper here (``stage2``..``stage6``, ``increment``, ``error_term``,
+``dense_coefficients``, ``control``, ``step_stop``) and what is recorded per accepted step lives
+in ``features``, so that the lane kernel, which calls the same helpers, gives bitwise the same
+results. The sine of the models and the controller's log and exp are ``sincos``/``explog``
+(vectorisable, at most 1 ulp from glibc).
 
 Speed (benchmarks/RESULTS.md has the numbers and commands). The state dimension is a
 compile-time constant: ``integrate_kernel`` takes a tuple of ``n`` zeros (``dim_token``) whose
@@ -33,16 +39,15 @@ log and one exp instead of a sqrt and two ``pow``; the search for interior extre
 skipped when a bound proves the slope polynomial has no root in the step. Arithmetic is IEEE
 (no fastmath).
 
-Caching. Numba's on-disk cache only watches the source file of the cached function, which is
-why the parallel batch loop is compiled here too (``integrate_batch_kernel``); it does not see
-edits to ``layout.py``'s constants either (clear ``__pycache__`` after changing them). It keys
+Caching. Numba's on-disk cache only watches the source file of the cached function (not
+``features``, ``sincos``, ``explog`` or ``layout``'s constants, which are compiled in):
+``solvers.cache`` clears the cached kernels when any source of ``solvers`` or ``model`` changes. It keys
 a compiled function by its argument types, and the type of a jitted function passed as an
 argument (``rhs``, ``jvp``) contains a per-process random identity, so without help every new
 process recompiles the kernel (~10-20 s) and the cache grows by one entry per process.
 ``integrate`` and ``batch.integrate_batch`` first give ``rhs`` and ``jvp`` a deterministic
 identity (``stabilise_cache_identity``: module, name, the source file's mtime and size, a hash
-of the bytecode), after which the cache hits. Like numba's own cache, it does not notice edits
-to functions that ``rhs`` calls in other files.
+of the bytecode), after which the cache hits.
 """
 
 from __future__ import annotations
@@ -163,8 +168,8 @@ def control(err2, lfacold, h):
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def all_finite(y):
-    """True when every component of the vector ``y`` is finite (a start that is not ends as
-    STATUS_NONFINITE, not as a step-size underflow)."""
+    """True when every component of the vector ``y`` is finite (a start whose state or
+    derivative is not ends as STATUS_NONFINITE, not as a step-size underflow)."""
     ok = True
     for i in range(y.shape[0]):
         ok = ok and y[i] - y[i] == 0.0
@@ -291,7 +296,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     rejected = 0
     lfacold = LOG_FACOLD_MIN  # log of Hairer's facold, max(err_previous, 1e-4)
     last_rejected = False
-    last_nonfinite = not all_finite(z)
+    last_nonfinite = not (all_finite(z) and all_finite(k1))    # a start that is not finite
     done = t_end <= 0.0
 
     while not done:

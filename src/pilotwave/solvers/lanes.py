@@ -150,7 +150,7 @@ def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, rtol, atol, t_end, with_lyap
     W[s + S_TC * lanes] = 0.0
     W[s + S_LF * lanes] = LOG_FACOLD_MIN
     W[s + S_LREJ * lanes] = 0.0
-    W[s + S_LNF * lanes] = 0.0 if all_finite(z) else 1.0
+    W[s + S_LNF * lanes] = 0.0 if all_finite(z) and all_finite(k1) else 1.0
     W[s + S_LAST * lanes] = 0.0
     W[s + S_ACC * lanes] = 0.0
     W[s + S_ACT * lanes] = 1.0
