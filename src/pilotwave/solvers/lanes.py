@@ -166,6 +166,27 @@ def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, rtol, atol, t_end, with_lyap
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _stage_value(W, lanes, n, q, Y, K, l, i, h):
+    """Component i of lane l's stage-q (2..6) value from the rows Y (state or tangent) and K
+    (their stage derivatives K_1..K_5): ``dopri5.stage<q>``."""
+    z = W[(Y + i) * lanes + l]
+    k1 = W[(K + i) * lanes + l]
+    k2 = W[(K + n + i) * lanes + l]
+    k3 = W[(K + 2 * n + i) * lanes + l]
+    k4 = W[(K + 3 * n + i) * lanes + l]
+    k5 = W[(K + 4 * n + i) * lanes + l]
+    if q == 2:
+        return stage2(z, h, k1)
+    if q == 3:
+        return stage3(z, h, k1, k2)
+    if q == 4:
+        return stage4(z, h, k1, k2, k3)
+    if q == 5:
+        return stage5(z, h, k1, k2, k3, k4)
+    return stage6(z, h, k1, k2, k3, k4, k5)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _stage(W, lanes, n, q, kind, with_lyapunov):
     """Stage q (2..6) of every lane: stage state from the rows, derivative into K_q (and the
     tangent's into V_q)."""
@@ -173,46 +194,14 @@ def _stage(W, lanes, n, q, kind, with_lyapunov):
     for l in range(lanes):
         h = W[(S + S_H) * lanes + l]
         for i in range(n):
-            z = W[(Z + i) * lanes + l]
-            k1 = W[(K + i) * lanes + l]
-            k2 = W[(K + n + i) * lanes + l]
-            k3 = W[(K + 2 * n + i) * lanes + l]
-            k4 = W[(K + 3 * n + i) * lanes + l]
-            k5 = W[(K + 4 * n + i) * lanes + l]
-            if q == 2:
-                ys = stage2(z, h, k1)
-            elif q == 3:
-                ys = stage3(z, h, k1, k2)
-            elif q == 4:
-                ys = stage4(z, h, k1, k2, k3)
-            elif q == 5:
-                ys = stage5(z, h, k1, k2, k3, k4)
-            else:
-                ys = stage6(z, h, k1, k2, k3, k4, k5)
-            W[(YS + i) * lanes + l] = ys
+            W[(YS + i) * lanes + l] = _stage_value(W, lanes, n, q, Z, K, l, i, h)
         lane_rhs(kind, W, YS * lanes + l, W, P * lanes + l, W, (K + (q - 1) * n) * lanes + l,
                  lanes)
     if with_lyapunov:
         for l in range(lanes):
             h = W[(S + S_H) * lanes + l]
             for i in range(n):
-                z = W[(V + i) * lanes + l]
-                k1 = W[(VK + i) * lanes + l]
-                k2 = W[(VK + n + i) * lanes + l]
-                k3 = W[(VK + 2 * n + i) * lanes + l]
-                k4 = W[(VK + 3 * n + i) * lanes + l]
-                k5 = W[(VK + 4 * n + i) * lanes + l]
-                if q == 2:
-                    vs = stage2(z, h, k1)
-                elif q == 3:
-                    vs = stage3(z, h, k1, k2)
-                elif q == 4:
-                    vs = stage4(z, h, k1, k2, k3)
-                elif q == 5:
-                    vs = stage5(z, h, k1, k2, k3, k4)
-                else:
-                    vs = stage6(z, h, k1, k2, k3, k4, k5)
-                W[(VS + i) * lanes + l] = vs
+                W[(VS + i) * lanes + l] = _stage_value(W, lanes, n, q, V, VK, l, i, h)
             lane_jvp(kind, W, YS * lanes + l, W, P * lanes + l, W, VS * lanes + l, W,
                      (VK + (q - 1) * n) * lanes + l, lanes)
 
