@@ -1,8 +1,9 @@
 """The Python entry points of integration: one trajectory (`simulate`) or a batch (`run_batch`).
 
-Both call the same kernel, ``solvers.dopri5.integrate``; a batch runs it in a numba ``prange``
-loop and returns features only (no trajectories are kept: 40,000 x 20,000 samples would be
-25 GB).
+One trajectory runs in ``solvers.dopri5.integrate``; a batch runs in ``solvers.batch.integrate_batch``
+(SIMD lanes for the paper's two models, else the same one-trajectory kernel in a numba
+``prange`` loop; both give bitwise the same results) and returns features only (no trajectories
+are kept: 40,000 x 20,000 samples would be 25 GB).
 """
 
 from __future__ import annotations
@@ -180,7 +181,7 @@ def run_batch(model: Model, P: np.ndarray, Y0: np.ndarray, H_MAX: np.ndarray, *,
               lyapunov: bool = True, ring_size: int = DEFAULT_RING,
               exit_tol: float = 0.0, wavelengths: np.ndarray | None = None,
               kernel: str = "auto") -> BatchResult:
-    """Integrate a batch of prepared trajectories in parallel (one per thread, dynamic schedule).
+    """Integrate a batch of prepared trajectories in parallel (``solvers.batch.integrate_batch``).
 
     ``P`` (N, n_p) packed parameters, ``Y0`` (N, dim) initial states, ``H_MAX`` (N,) step caps;
     ``exit_tol`` > 0 stops settled periodic orbits early (see ``dopri5.integrate_kernel``;
