@@ -10,7 +10,8 @@ rtol/atol 1e-3/1e-6 and 1e-8/1e-11. "ns/step" is wall time over all attempted st
     NUMBA_NUM_THREADS=1 python benchmarks/bench_lanes.py [--repeat 3]
 
 With an older pilotwave on PYTHONPATH (no ``kernel`` option), it times that version's batch
-kernel as "previous".
+kernel as "previous"; before the options record (``solvers.options``) it passes the settings
+positionally. ``--kernels lanes`` times the lane kernel only.
 """
 
 from __future__ import annotations
@@ -43,9 +44,15 @@ def run(kernel: str | None, P, Y, B, rtol, atol, lyapunov) -> tuple[float, float
     R = np.full((len(B), 64, 5), np.nan)
     Yk = Y.copy()
     kw = {} if kernel is None else {"kernel": kernel}
+    H = np.full(len(B), 200.0)
+    try:        # the options record (issue 17), else the positional convention before it
+        from pilotwave.solvers.options import options
+        args = (H, options(2000.0, 1000.0, rtol, atol, 0.1, 10**8, 0.0, lyapunov), F, R,
+                2 * np.pi / B)
+    except ImportError:
+        args = (2000.0, 1000.0, rtol, atol, H, 0.1, 10**8, lyapunov, F, R, 0.0, 2 * np.pi / B)
     t0 = time.perf_counter()
-    integrate_batch(model.rhs, model.jvp, Yk, P, 2000.0, 1000.0, rtol, atol,
-                    np.full(len(B), 200.0), 0.1, 10**8, lyapunov, F, R, 0.0, 2 * np.pi / B, **kw)
+    integrate_batch(model.rhs, model.jvp, Yk, P, *args, **kw)
     el = time.perf_counter() - t0
     steps = F[:, L.STEPS_ACCEPTED].sum() + F[:, L.STEPS_REJECTED].sum()
     return el, steps, F
@@ -55,9 +62,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--kernels", default="lanes,scalar")
     args = ap.parse_args()
     has_kernel = "kernel" in inspect.signature(integrate_batch).parameters
-    kernels = ["lanes", "scalar"] if has_kernel else [None]
+    kernels = args.kernels.split(",") if has_kernel else [None]
     P, Y, B = grid()
     print("| kernel | Lyapunov | rtol | best s (all) | traj/s | ns/step | steps |")
     print("|---|---|---|---|---|---|---|")

@@ -40,6 +40,7 @@ from pilotwave.model import FULL, InitialCondition, Params
 from pilotwave.simulation import run_batch
 from pilotwave.solvers import dopri5 as D
 from pilotwave.solvers import layout as L
+from pilotwave.solvers.options import options
 from pilotwave.solvers.presets import max_step_for, resolve_settings
 
 POINTS = [(1.0, 5.0, 10.0, 10.0), (1.0, 5.0, 20.0, 15.0)]   # (A, B, sigma, r)
@@ -186,9 +187,9 @@ def run_pilotwave(y0, p, t_end, settings, h_max, lyapunov, repeat):
         feats = np.zeros(L.N_FEATURES)
         ring = np.full((64, 5), np.nan)
         t0 = time.perf_counter()
-        D.integrate(FULL.rhs, FULL.jvp, y, FULL.pack(p), t_end, 0.5 * t_end, settings.rtol,
-                    settings.atol, h_max, DT_OUT, settings.max_steps, lyapunov, samples,
-                    feats, ring)
+        D.integrate(FULL.rhs, FULL.jvp, y, FULL.pack(p), h_max,
+                    options(t_end, 0.5 * t_end, settings.rtol, settings.atol, DT_OUT,
+                            settings.max_steps, 0.0, lyapunov), samples, feats, ring)
         best = min(best, time.perf_counter() - t0)
     steps = feats[L.STEPS_ACCEPTED] + feats[L.STEPS_REJECTED]
     return best, steps, feats[L.STEPS_ACCEPTED], y

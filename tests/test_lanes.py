@@ -23,6 +23,7 @@ from pilotwave.solvers import layout as L
 from pilotwave.solvers import lanes as LN
 from pilotwave.solvers.batch import integrate_batch
 from pilotwave.solvers.dopri5 import dim_token
+from pilotwave.solvers.options import options
 from pilotwave.solvers.presets import resolve_settings
 
 
@@ -43,9 +44,9 @@ def _run(model, P, Y, B, *, kernel, lyapunov, exit_tol, lanes=LN.LANES, block=No
     F = np.zeros((len(B), L.N_FEATURES))
     R = np.full((len(B), 16, model.dim + 1), np.nan)
     Yk = Y[order].copy()
-    integrate_batch(model.rhs, model.jvp, Yk, P[order].copy(), t_end, 0.5 * t_end, s.rtol, s.atol,
-                    np.full(len(B), 0.1 * t_end), 0.1, 10**7, lyapunov, F, R, exit_tol,
-                    2 * np.pi / B[order], kernel=kernel, lanes=lanes, block=block)
+    integrate_batch(model.rhs, model.jvp, Yk, P[order].copy(), np.full(len(B), 0.1 * t_end),
+                    options(t_end, 0.5 * t_end, s.rtol, s.atol, 0.1, 10**7, exit_tol, lyapunov),
+                    F, R, 2 * np.pi / B[order], kernel=kernel, lanes=lanes, block=block)
     inv = np.argsort(order)
     return F[inv], R[inv], Yk[inv]
 
@@ -106,8 +107,9 @@ def test_lanes_tight_tolerance_and_failures_match_scalar():
         F = np.zeros((len(B), L.N_FEATURES))
         R = np.full((len(B), 4, 5), np.nan)
         Yk = Y.copy()
-        integrate_batch(model.rhs, model.jvp, Yk, P, 100.0, 50.0, s.rtol, s.atol,
-                        np.full(len(B), 10.0), 0.1, 500, True, F, R, kernel=kernel)
+        integrate_batch(model.rhs, model.jvp, Yk, P, np.full(len(B), 10.0),
+                        options(100.0, 50.0, s.rtol, s.atol, 0.1, 500, 0.0, True), F, R,
+                        kernel=kernel)
         out[kernel] = (F, R, Yk)
     _assert_same(out["scalar"], out["lanes"])
     status = out["lanes"][0][:, L.STATUS]
@@ -148,9 +150,9 @@ def test_lane_loops_are_vectorised():
     P = np.tile([10.0, 10.0, 1.0, 5.0], (N, 1))
     F = np.zeros((N, L.N_FEATURES))
     R = np.full((N, 4, 5), np.nan)
-    args = (model.rhs, model.jvp, Y, P, 5.0, 2.5, 1e-3, 1e-6, np.full(N, 1.0), 0.1, 10**6,
-            True, F, R, 0.0, np.full(N, np.inf), 0, N, 1, dim_token(4), LN.lane_token(16),
-            LN.model_token(LN.lane_kind(model.rhs)))
+    args = (model.rhs, model.jvp, Y, P, np.full(N, 1.0),
+            options(5.0, 2.5, 1e-3, 1e-6, 0.1, 10**6, 0.0, True), F, R, np.full(N, np.inf), 0,
+            N, 1, dim_token(4), LN.lane_token(16), LN.model_token(LN.lane_kind(model.rhs)))
     LN.integrate_block(*args)
     sig = [s for s in LN.integrate_block.signatures if len(s[-2]) == 16 and len(s[-3]) == 4][0]
     asm = LN.integrate_block.inspect_asm(sig)
@@ -166,11 +168,12 @@ def test_kernel_choice_errors():
     P = np.tile(model.pack(Params(A=1.0, B=2.0, sigma=10.0, r=10.0)), (2, 1))
     F = np.zeros((2, L.N_FEATURES))
     R = np.full((2, 4, model.dim + 1), np.nan)
+    OPTS = options(1.0, 0.5, 1e-3, 1e-6, 0.1, 1000)
     with pytest.raises(ValueError, match="LANE_MODELS"):
-        integrate_batch(model.rhs, model.jvp, Y, P, 1.0, 0.5, 1e-3, 1e-6, np.ones(2), 0.1, 1000,
-                        False, F, R, kernel="lanes")
+        integrate_batch(model.rhs, model.jvp, Y, P, np.ones(2), OPTS, F, R, kernel="lanes")
     with pytest.raises(ValueError, match="kernel"):
-        integrate_batch(model.rhs, model.jvp, Y, P, 1.0, 0.5, 1e-3, 1e-6, np.ones(2), 0.1, 1000,
-                        False, F, R, kernel="simd")
+        integrate_batch(model.rhs, model.jvp, Y, P, np.ones(2), OPTS, F, R, kernel="simd")
+    with pytest.raises(TypeError, match="KernelOptions"):
+        integrate_batch(model.rhs, model.jvp, Y, P, np.ones(2), tuple(OPTS), F, R)
     with pytest.raises(ValueError, match="lanes"):
         LN.lane_token(0)

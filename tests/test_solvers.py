@@ -25,6 +25,7 @@ from pilotwave.simulation import run_batch, trajectory
 from pilotwave.solvers import dopri5 as D
 from pilotwave.solvers import layout as L
 from pilotwave.solvers.batch import integrate_batch
+from pilotwave.solvers.options import options
 from pilotwave.solvers.presets import CAP_FACTOR, max_step_for, resolve_settings
 
 
@@ -60,8 +61,9 @@ def run_kernel(params, y0, t_end, rtol, atol, h_max, dt_out=0.05, model=FULL, ly
     samples = np.full((n, model.dim), np.nan)
     feats = np.zeros(L.N_FEATURES)
     ring = np.full((8, model.dim + 1), np.nan)
-    D.integrate(model.rhs, model.jvp, y, model.pack(params), t_end, 0.0, rtol, atol, h_max,
-                dt_out, max_steps, lyapunov, samples, feats, ring)
+    D.integrate(model.rhs, model.jvp, y, model.pack(params), h_max,
+                options(t_end, 0.0, rtol, atol, dt_out, max_steps, 0.0, lyapunov), samples,
+                feats, ring)
     return np.arange(n) * dt_out, samples, feats
 
 
@@ -471,9 +473,9 @@ def test_runtime_and_static_dimension_kernels_agree_bitwise():
         samples = np.empty((501, 4))
         feats = np.zeros(L.N_FEATURES)
         ring = np.full((16, 5), np.nan)
-        D.integrate_kernel(FULL.rhs, FULL.jvp, y, FULL.pack(p), 50.0, 25.0, 1e-6, 1e-9, 0.06,
-                           0.1, 10**7, True, samples, feats[None], ring[None], 0, 0.0, np.inf,
-                           dim)
+        D.integrate_kernel(FULL.rhs, FULL.jvp, y, FULL.pack(p), 0.06,
+                           options(50.0, 25.0, 1e-6, 1e-9, 0.1, 10**7, 0.0, True), samples,
+                           feats[None], ring[None], 0, np.inf, dim)
         out.append((y, samples, feats, ring))
     for a, b in zip(*out):
         assert np.array_equal(a, b, equal_nan=True)
@@ -502,9 +504,9 @@ def run_blowup(v0, mode=0.0, threshold=0.0, t_end=2.0, lyapunov=False):
     y = np.array([0.0, v0])
     feats = np.zeros(L.N_FEATURES)
     samples = np.full((int(t_end / 0.1) + 1, 2), np.nan)
-    status = D.integrate(blowup_rhs, blowup_jvp, y, np.array([mode, threshold]), t_end, 0.0,
-                         1e-6, 1e-9, 0.1, 0.1, 10**6, lyapunov, samples, feats,
-                         np.full((4, 3), np.nan))
+    status = D.integrate(blowup_rhs, blowup_jvp, y, np.array([mode, threshold]), 0.1,
+                         options(t_end, 0.0, 1e-6, 1e-9, 0.1, 10**6, 0.0, lyapunov), samples,
+                         feats, np.full((4, 3), np.nan))
     return status, y, feats
 
 
@@ -528,8 +530,8 @@ def test_batch_failures_stay_in_their_rows():
     P = np.tile([0.0, 0.0], (len(v0), 1))
     feats = np.zeros((len(v0), L.N_FEATURES))
     rings = np.full((len(v0), 4, 3), np.nan)
-    integrate_batch(blowup_rhs, blowup_jvp, Y, P, 2.0, 0.0, 1e-6, 1e-9, np.full(len(v0), 0.1),
-                    0.1, 10**6, False, feats, rings)
+    integrate_batch(blowup_rhs, blowup_jvp, Y, P, np.full(len(v0), 0.1),
+                    options(2.0, 0.0, 1e-6, 1e-9, 0.1, 10**6), feats, rings)
     bad = v0 > 0.5
     assert np.all(feats[bad, L.STATUS] != L.STATUS_OK)
     assert np.all(feats[~bad, L.STATUS] == L.STATUS_OK)

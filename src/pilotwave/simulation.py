@@ -22,6 +22,7 @@ from .model import InitialCondition, Model, Params, get_model
 from .solvers import layout as L
 from .solvers.batch import integrate_batch
 from .solvers.dopri5 import integrate
+from .solvers.options import options
 from .solvers.presets import SolverSettings, max_step_for, resolve_settings
 
 DEFAULT_T_END = 2000.0
@@ -152,13 +153,13 @@ def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
     feats = np.zeros(L.N_FEATURES)
     ring = np.full((ring_size, model.dim + 1), np.nan)
     p = model.pack(params)
+    opts = options(t_end, t_w, settings.rtol, settings.atol, dt, settings.max_steps,
+                   with_lyapunov=lyapunov)
     # compile (or load from the cache) outside the timed region: a few steps on a copy
-    integrate(model.rhs, model.jvp, y.copy(), p, min(t_end, 1e-3), t_w, settings.rtol,
-              settings.atol, h_max, dt, settings.max_steps, lyapunov, samples[:0],
-              np.zeros(L.N_FEATURES), ring.copy())
+    integrate(model.rhs, model.jvp, y.copy(), p, h_max, opts._replace(t_end=min(t_end, 1e-3)),
+              samples[:0], np.zeros(L.N_FEATURES), ring.copy())
     t0 = time.perf_counter()
-    integrate(model.rhs, model.jvp, y, p, t_end, t_w, settings.rtol, settings.atol, h_max, dt,
-              settings.max_steps, lyapunov, samples, feats, ring)
+    integrate(model.rhs, model.jvp, y, p, h_max, opts, samples, feats, ring)
     elapsed = time.perf_counter() - t0
     return Trajectory(model=model, params=params, ic=ic, settings=settings,
                       time=np.arange(n_samples) * dt, samples=samples, features=feats,
@@ -197,8 +198,9 @@ def run_batch(model: Model, P: np.ndarray, Y0: np.ndarray, H_MAX: np.ndarray, *,
     t0 = time.perf_counter()
     if N:
         with numba.parallel_chunksize(1):
-            integrate_batch(model.rhs, model.jvp, Y, P, t_end, t_window, settings.rtol,
-                            settings.atol, H, dt_out, settings.max_steps, lyapunov, feats, rings,
-                            exit_tol, wavelengths, kernel=kernel)
+            integrate_batch(model.rhs, model.jvp, Y, P, H,
+                            options(t_end, t_window, settings.rtol, settings.atol, dt_out,
+                                    settings.max_steps, exit_tol, lyapunov),
+                            feats, rings, wavelengths, kernel=kernel)
     return BatchResult(features=feats, maxima=rings, final_state=Y,
                        elapsed_s=time.perf_counter() - t0)

@@ -14,6 +14,7 @@ import numpy as np
 
 from .dopri5 import dim_token, integrate_batch_kernel, stabilise_cache_identity
 from .lanes import BLOCK_PER_LANE, LANES, integrate_lanes_kernel, lane_kind, lane_token, model_token
+from .options import KernelOptions
 
 KERNELS = ("auto", "lanes", "scalar")
 
@@ -26,14 +27,15 @@ def block_size(n_rows: int, lanes: int, threads: int) -> int:
     return max(1, math.ceil(n_rows / n_blocks))
 
 
-def integrate_batch(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
-                    with_lyapunov, FEATS, RINGS, exit_tol=0.0, WL=None, *, kernel="auto",
+def integrate_batch(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL=None, *, kernel="auto",
                     lanes=LANES, block=None):
-    """Integrate every row of ``Y`` (in place: final states) with parameters ``P[j]``.
+    """Integrate every row of ``Y`` (in place: final states) with parameters ``P[j]`` and step
+    cap ``H_MAX[j]``, settings ``opts`` (``options.KernelOptions``, built by
+    ``options.options``), features into ``FEATS[j]`` and maxima into ``RINGS[j]``.
 
     Each trajectory has its own adaptive step; its result depends only on its own row, never
     on the kernel's lanes, block size, thread count or order. A failing row (non-finite state,
-    step underflow, step budget) only sets its own STATUS feature. ``exit_tol`` > 0: stop
+    step underflow, step budget) only sets its own STATUS feature. ``opts.exit_tol`` > 0: stop
     settled periodic orbits early (``dopri5.integrate_kernel``), with ``WL`` (N,) the potential
     wavelengths 2 pi/B (inf: none; default: all inf).
 
@@ -52,6 +54,8 @@ def integrate_batch(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
         raise ValueError("the lane kernel runs only the models of lanes.LANE_MODELS")
     stabilise_cache_identity(rhs)
     stabilise_cache_identity(jvp)
+    if not isinstance(opts, KernelOptions):
+        raise TypeError("opts must be a solvers.options.KernelOptions (options.options(...))")
     WL = np.full(Y.shape[0], np.inf) if WL is None else np.ascontiguousarray(WL, dtype=np.float64)
     if can_lanes and kernel != "scalar":
         token = lane_token(lanes)
@@ -59,12 +63,10 @@ def integrate_batch(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
             else int(block)
         if block < 1:
             raise ValueError(f"block must be >= 1, got {block}")
-        integrate_lanes_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
-                               max_steps, with_lyapunov, FEATS, RINGS, float(exit_tol), WL, block,
+        integrate_lanes_kernel(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, block,
                                dim_token(Y.shape[1]), token, model_token(kind))
     else:
-        integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
-                               max_steps, with_lyapunov, FEATS, RINGS, float(exit_tol), WL,
+        integrate_batch_kernel(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL,
                                dim_token(Y.shape[1]))
 
 

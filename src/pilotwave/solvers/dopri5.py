@@ -188,6 +188,42 @@ def step_stop(t, h, t_end, steps, max_steps, last_nonfinite):
     return L.STATUS_OK
 
 
+# ---- The tail of an attempted step (accept/reject tallies, the Kahan-compensated time and state,
+# the next step size), shared by both kernels like the stages above.
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def tally(live, ok, n_acc, n_rej):
+    """(accepted, rejected, new counts) of an attempt that the controller judged ``ok``;
+    a lane that is not ``live`` counts as neither."""
+    accept = live and ok
+    reject = live and not ok
+    return accept, reject, n_acc + (1.0 if accept else 0.0), n_rej + (1.0 if reject else 0.0)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def advance_time(t, tcomp, h, last, t_end):
+    """(t_new, its Kahan compensation) after an accepted step of length h from t: t_end
+    exactly on the last step (t - tcomp is the exact sum of the steps)."""
+    dt_c = h - tcomp
+    t_new = t + dt_c
+    return (t_end, tcomp) if last else (t_new, (t_new - t) - dt_c)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def compensation(z, ynew, dcomp):
+    """The Kahan compensation of one state component after the step z -> ynew whose
+    compensated increment was ``dcomp`` (what the addition lost)."""
+    return (ynew - z) - dcomp
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def next_step(h_next, h, last_rejected, h_max):
+    """The step after an accepted one: the controller's proposal, no longer than the accepted
+    step when the attempt before it was rejected (Hairer), and at most h_max."""
+    return min(min(h_next, h) if last_rejected else h_next, h_max)
+
+
 @nb.njit(cache=True, error_model="numpy")
 def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
     """Hairer's starting step size (``hinit`` of dopri5.f)."""
@@ -220,27 +256,32 @@ def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
-                     with_lyapunov, samples, FEATS, RINGS, j, exit_tol, wavelength, dim):
-    """Integrate ``y`` (in place, the final state) from t = 0 to ``t_end``.
+def integrate_kernel(rhs, jvp, y, p, h_max, opts, samples, FEATS, RINGS, j, wavelength, dim):
+    """Integrate ``y`` (in place, the final state) from t = 0 to ``opts.t_end``, with
+    parameters ``p`` and steps no longer than ``h_max``.
 
+    opts    : the ``options.KernelOptions`` record (tolerances, times, step budget, flags)
     samples : (n_out, n) array filled with the state at t_i = i * dt_out (n_out may be 0)
     FEATS   : (., N_FEATURES) feature vectors (``layout``), of which row j is this trajectory's
     RINGS   : (., K, n + 1) ring buffers of the last K local maxima of X on the window, rows
               (t, y...) with x unwrapped, row j this trajectory's; FEATS[j, N_MAXIMA] counts
               all maxima found
-    exit_tol: > 0 switches the early exit on (only without samples): once the last EXIT_RING
-              maxima repeat with period p to ``exit_tol`` (``features.settled_period``), one
-              more period is integrated for the orbit's extrema, and the window features are
-              completed from the periodic orbit (``features.complete_periodic``);
-              feats[T_FINAL] is then the exit time. 0: integrate to t_end (the results do not
-              depend on this code)
+    opts.exit_tol > 0 switches the early exit on (only without samples): once the last
+              EXIT_RING maxima repeat with period p to ``exit_tol``
+              (``features.settled_period``), one more period is integrated for the orbit's
+              extrema, and the window features are completed from the periodic orbit
+              (``features.complete_periodic``); feats[T_FINAL] is then the exit time. 0:
+              integrate to t_end (the results do not depend on this code)
     wavelength: the potential's period 2 pi/B (inf: none), for the early exit's shift test
     dim     : ``dim_token(n)``: a tuple of n zeros, whose length is a compile-time constant so
               that every loop over the state is unrolled, or the empty tuple, for a state
               length known only at run time (one compiled kernel for all such lengths)
     """
     n = len(dim) if len(dim) > 0 else y.shape[0]
+    t_end = opts.t_end
+    rtol = opts.rtol
+    atol = opts.atol
+    with_lyapunov = opts.with_lyapunov
     # stage derivatives of the state (k) and of the tangent vector (v); the tangent arrays
     # are only touched with the variational equations on
     k1 = np.empty(n)
@@ -270,10 +311,10 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
         z[i] = y[i]
         zv[i] = 1.0 / math.sqrt(n)
     acc = np.empty((1, F.N_ACC))
-    F.features_start(acc, 0, FEATS, j, RINGS, samples, y, t_end, t_window, dt_out)
+    F.features_start(acc, 0, FEATS, j, RINGS, samples, y, opts)
     roots = np.empty(6)         # slope roots of X in a step: [0, 3) window part, [3, 6) before
     signs = np.empty(6)
-    detect = exit_tol > 0.0 and samples.shape[0] == 0
+    detect = opts.exit_tol > 0.0 and samples.shape[0] == 0
     dring = np.empty((1, F.EXIT_RING if detect else 0, n + 1))
     lyap_sum = 0.0
     lyap_time = 0.0
@@ -292,15 +333,15 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
     t = 0.0
     tcomp = 0.0      # Kahan compensation of t: sample times do not drift over 1e5 steps
     status = L.STATUS_OK
-    accepted = 0
-    rejected = 0
+    accepted = 0.0
+    rejected = 0.0
     lfacold = LOG_FACOLD_MIN  # log of Hairer's facold, max(err_previous, 1e-4)
     last_rejected = False
     last_nonfinite = not (all_finite(z) and all_finite(k1))    # a start that is not finite
     done = t_end <= 0.0
 
     while not done:
-        status = step_stop(t, h, t_end, accepted + rejected, max_steps, last_nonfinite)
+        status = step_stop(t, h, t_end, accepted + rejected, opts.max_steps, last_nonfinite)
         if status != L.STATUS_OK:
             break
         last = False
@@ -359,22 +400,16 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
         for i in range(n):
             esum += error_term(z[i], ynew[i], h, k1[i], k3[i], k4[i], k5[i], k6[i], k7[i],
                                rtol, atol)
-        accept, last_nonfinite, h_next, lfacold_next = control(esum / n, lfacold, h)
+        ok, last_nonfinite, h_next, lfacold_next = control(esum / n, lfacold, h)
+        accept, _, accepted, rejected = tally(True, ok, accepted, rejected)
         if not accept:
-            rejected += 1
             last_rejected = True
             h = h_next
             continue
         lfacold = lfacold_next
-        accepted += 1
-        if last:
-            t_new = t_end
-        else:
-            dt_c = h - tcomp
-            t_new = t + dt_c
-            tcomp = (t_new - t) - dt_c
+        t_new, tcomp = advance_time(t, tcomp, h, last, t_end)
         for i in range(n):
-            comp[i] = (ynew[i] - z[i]) - dcomp[i]
+            comp[i] = compensation(z[i], ynew[i], dcomp[i])
             c0, c1, c2, c3, c4 = dense_coefficients(z[i], ynew[i], h, k1[i], k3[i], k4[i],
                                                     k5[i], k6[i], k7[i])
             rc[0, i] = c0
@@ -382,9 +417,8 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
             rc[2, i] = c2
             rc[3, i] = c3
             rc[4, i] = c4
-        exited = F.record_step(acc_b, 0, rc_b, z_b, ynew_b, t, t_new, h, last, t_end, t_window,
-                               dt_out, samples_b, FEATS_b, j, RINGS_b, dring_b, 0, roots_b,
-                               signs_b, exit_tol, wavelength)
+        exited = F.record_step(acc_b, dring_b, 0, rc_b, z_b, ynew_b, t, t_new, h, last, opts,
+                               samples_b, FEATS_b, RINGS_b, j, roots_b, signs_b, wavelength)
 
         # ---- advance (FSAL) and renormalise the tangent vector
         for i in range(n):
@@ -397,7 +431,7 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
                 v1[i] = v7[i]
                 nrm += zv[i] * zv[i]
             lyap_sum, lyap_time, tangent_ok, scale = F.tangent_growth(
-                math.sqrt(nrm), t, t_new, h, t_window, lyap_sum, lyap_time, tangent_ok)
+                math.sqrt(nrm), t, t_new, h, opts.t_window, lyap_sum, lyap_time, tangent_ok)
             for i in range(n):
                 zv[i] *= scale
                 v1[i] *= scale
@@ -405,24 +439,20 @@ def integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
         if last or exited:
             done = True
         else:
-            if last_rejected:
-                h_next = min(h_next, h)
+            h = next_step(h_next, h, last_rejected, h_max)
             last_rejected = False
-            h = min(h_next, h_max)
 
     for i in range(n):
         y[i] = z[i]
     acc[0, F.ACC_LYAP_SUM] = lyap_sum
     acc[0, F.ACC_LYAP_TIME] = lyap_time
     acc[0, F.ACC_TANGENT_OK] = 1.0 if tangent_ok else 0.0
-    F.features_finish(acc, 0, FEATS, j, RINGS, dring, 0, z[0], status, accepted, rejected, t,
-                      t_end, t_window, dt_out, with_lyapunov)
+    F.features_finish(acc, dring, 0, FEATS, j, RINGS, z[0], status, accepted, rejected, t, opts)
     return status
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
-def integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
-                           max_steps, with_lyapunov, FEATS, RINGS, exit_tol, WL, dim):
+def integrate_batch_kernel(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, dim):
     """``integrate_kernel`` for every row of ``Y`` in a ``prange`` loop (``batch.integrate_batch``).
 
     It lives in this file, not in batch.py, because numba's cache only watches the source file
@@ -432,8 +462,7 @@ def integrate_batch_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, d
     n = Y.shape[1]
     for j in nb.prange(Y.shape[0]):
         samples = np.empty((0, n))
-        integrate_kernel(rhs, jvp, Y[j], P[j], t_end, t_window, rtol, atol, H_MAX[j], dt_out,
-                         max_steps, with_lyapunov, samples, FEATS, RINGS, j, exit_tol, WL[j],
+        integrate_kernel(rhs, jvp, Y[j], P[j], H_MAX[j], opts, samples, FEATS, RINGS, j, WL[j],
                          dim)
 
 
@@ -449,17 +478,16 @@ def dim_token(n):
     return (0.0,) * n if n in STATIC_DIMS else ()
 
 
-def integrate(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out, max_steps,
-              with_lyapunov, samples, feats, ring):
-    """Integrate one trajectory (Python entry point of ``integrate_kernel``, same arguments
-    less ``dim``); returns the status code."""
+def integrate(rhs, jvp, y, p, h_max, opts, samples, feats, ring):
+    """Integrate one trajectory (Python entry point of ``integrate_kernel``: ``feats`` and
+    ``ring`` are its row, no early exit); returns the status code."""
     if y.ndim != 1 or y.shape[0] < 2:
         raise ValueError("the state must be a vector (x, velocity, ...) of length >= 2")
     stabilise_cache_identity(rhs)
     stabilise_cache_identity(jvp)
-    return integrate_kernel(rhs, jvp, y, p, t_end, t_window, rtol, atol, h_max, dt_out,
-                            max_steps, with_lyapunov, samples, feats[None], ring[None], 0, 0.0,
-                            np.inf, dim_token(y.shape[0]))
+    opts = opts._replace(exit_tol=0.0)
+    return integrate_kernel(rhs, jvp, y, p, float(h_max), opts, samples, feats[None], ring[None],
+                            0, np.inf, dim_token(y.shape[0]))
 
 
 def stabilise_cache_identity(fn):

@@ -274,11 +274,15 @@ def fill_ring(RINGS, j, n_max, DR, d, nd):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def features_start(acc, a, FEATS, j, RINGS, samples, y, t_end, t_window, dt_out):
+def features_start(acc, a, FEATS, j, RINGS, samples, y, opts):
     """Reset the accumulator ``acc[a]``, the feature vector ``FEATS[j]`` and the ring of maxima
     ``RINGS[j]`` of a trajectory starting at ``y`` (t = 0), and take the sample at t = 0 (into
-    ``samples`` when it has rows). (Rows are addressed by index, not passed as views: a view
-    costs two atomic reference-count updates, which add up at one call per step.)"""
+    ``samples`` when it has rows); ``opts`` is the ``options.KernelOptions`` record. (Rows are
+    addressed by index, not passed as views: a view costs two atomic reference-count updates,
+    which add up at one call per step.)"""
+    t_end = opts.t_end
+    t_window = opts.t_window
+    dt_out = opts.dt_out
     for c in range(FEATS.shape[1]):
         FEATS[j, c] = 0.0
     FEATS[j, L.LYAPUNOV] = np.nan
@@ -320,13 +324,17 @@ def features_start(acc, a, FEATS, j, RINGS, samples, y, t_end, t_window, dt_out)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def record_step(acc, a, rc, z, ynew, t, t_new, h, last, t_end, t_window, dt_out, samples, FEATS,
-                j, RINGS, DR, d, roots, signs, exit_tol, wavelength):
+def record_step(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, samples, FEATS, RINGS, j,
+                roots, signs, wavelength):
     """Record the accepted step from (t, z) to (t_new, ynew) of length h, with continuous
     extension ``rc``, into the accumulator ``acc[a]``, the features ``FEATS[j]`` and the ring
-    ``RINGS[j]``. ``DR[d]`` (EXIT_RING, n + 1) is the early exit's ring of maxima (DR with 0
-    rows: no early exit); ``roots``/``signs`` (6,) are scratch. Returns True when the early exit's
-    confirmation period is complete (the trajectory may stop after this step)."""
+    ``RINGS[j]``; ``opts`` is the ``options.KernelOptions`` record. ``DR[a]`` (EXIT_RING, n + 1)
+    is the early exit's ring of maxima (DR with 0 rows: no early exit); ``roots``/``signs`` (6,)
+    are scratch. Returns True when the early exit's confirmation period is complete (the
+    trajectory may stop after this step)."""
+    t_end = opts.t_end
+    t_window = opts.t_window
+    dt_out = opts.dt_out
     n = z.shape[0]
     n_out = samples.shape[0]
     n_ring = RINGS.shape[1]
@@ -431,18 +439,19 @@ def record_step(acc, a, rc, z, ynew, t, t_new, h, last, t_end, t_window, dt_out,
     acc[a, ACC_LATE] = late
     if DR.shape[1] == 0:
         return False
-    return detect_period(acc, a, rc, z, ynew, t, t_new, h, last, t_window, DR, d, roots, signs,
-                         n_win, exit_tol, wavelength)
+    return detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, signs,
+                         n_win, opts.exit_tol, wavelength)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def detect_period(acc, a, rc, z, ynew, t, t_new, h, last, t_window, DR, d, roots, signs, n_win,
+def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, signs, n_win,
                   exit_tol, wavelength):
     """The early exit's part of ``record_step``: maxima of the whole run into the detection
-    ring (before the window searched here, in the window the ``n_win`` roots found by the
-    caller), the period test on them and the confirmation period. Returns True when the
+    ring ``DR[a]`` (before the window searched here, in the window the ``n_win`` roots found by
+    the caller), the period test on them and the confirmation period. Returns True when the
     confirmation period is complete."""
     n = z.shape[0]
+    d = a
     n_pre = 0
     # (a step that ends and starts with |X| far below the exit amplitude holds no maximum
     # that matters: a particle at rest costs no search)
@@ -523,11 +532,14 @@ def tangent_growth(nrm, t, t_new, h, t_window, lsum, ltime, ok):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def features_finish(acc, a, FEATS, j, RINGS, DR, d, x_last, status, accepted, rejected, t, t_end,
-                    t_window, dt_out, with_lyapunov):
+def features_finish(acc, DR, a, FEATS, j, RINGS, x_last, status, accepted, rejected, t, opts):
     """Write the feature vector ``FEATS[j]`` of a trajectory that ended at time ``t`` at
     position ``x_last`` (after an early exit, its window features and ring ``RINGS[j]`` are
-    completed from the orbit in the detection ring ``DR[d]``)."""
+    completed from the orbit in the detection ring ``DR[a]``)."""
+    t_end = opts.t_end
+    t_window = opts.t_window
+    dt_out = opts.dt_out
+    d = a
     x_w = acc[a, ACC_X_W]
     xmin = acc[a, ACC_XMIN]
     xmax = acc[a, ACC_XMAX]
@@ -572,5 +584,5 @@ def features_finish(acc, a, FEATS, j, RINGS, DR, d, x_last, status, accepted, re
     FEATS[j, L.MAX_ABS_X_EARLY] = early
     FEATS[j, L.LYAP_TIME] = acc[a, ACC_LYAP_TIME]
     FEATS[j, L.MAX_ABS_X_LATE] = late
-    if with_lyapunov and acc[a, ACC_TANGENT_OK] != 0.0 and acc[a, ACC_LYAP_TIME] > 0.0:
+    if opts.with_lyapunov and acc[a, ACC_TANGENT_OK] != 0.0 and acc[a, ACC_LYAP_TIME] > 0.0:
         FEATS[j, L.LYAPUNOV] = acc[a, ACC_LYAP_SUM] / acc[a, ACC_LYAP_TIME]

@@ -38,8 +38,9 @@ from ..model import lowmemory as _lowmemory
 from . import features as F
 from . import layout as L
 from .borrow import borrowed
-from .dopri5 import (LOG_FACOLD_MIN, all_finite, control, dense_coefficients, error_term,
-                     increment, initial_step, stage2, stage3, stage4, stage5, stage6, step_stop)
+from .dopri5 import (LOG_FACOLD_MIN, advance_time, all_finite, compensation, control,
+                     dense_coefficients, error_term, increment, initial_step, next_step, stage2,
+                     stage3, stage4, stage5, stage6, step_stop, tally)
 
 LANES = 16
 """Default lane count: two 256-bit (or 512-bit) vectors per operation, the fastest measured
@@ -124,18 +125,18 @@ def _rows(n):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, rtol, atol, t_end, with_lyapunov, z, k1,
-            v, v1, work, fwork):
+def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, opts, z, k1, v, v1, work, fwork):
     """Load a trajectory (initial state ``y0``, parameters ``p``) into lane ``l``: FSAL
     derivative, tangent vector and Hairer's initial step, as ``integrate_kernel`` starts."""
     Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P = _rows(n)
+    with_lyapunov = opts.with_lyapunov
     for i in range(n):
         z[i] = y0[i]
         v[i] = 1.0 / math.sqrt(n)
     rhs(z, p, k1)
     if with_lyapunov:
         jvp(z, p, v, v1)
-    h = initial_step(rhs, z, p, k1, rtol, atol, h_max, work, fwork)
+    h = initial_step(rhs, z, p, k1, opts.rtol, opts.atol, h_max, work, fwork)
     for i in range(n):
         W[(Z + i) * lanes + l] = z[i]
         W[(C + i) * lanes + l] = 0.0
@@ -154,7 +155,7 @@ def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, rtol, atol, t_end, with_lyap
     W[s + S_LAST * lanes] = 0.0
     W[s + S_ACC * lanes] = 0.0
     W[s + S_ACT * lanes] = 1.0
-    W[s + S_DONE * lanes] = 1.0 if t_end <= 0.0 else 0.0
+    W[s + S_DONE * lanes] = 1.0 if opts.t_end <= 0.0 else 0.0
     W[s + S_STATUS * lanes] = L.STATUS_OK
     W[s + S_NACC * lanes] = 0.0
     W[s + S_NREJ * lanes] = 0.0
@@ -207,14 +208,18 @@ def _stage(W, lanes, n, q, kind, with_lyapunov):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
-                    with_lyapunov, FEATS, RINGS, exit_tol, WL, lo, hi, step, dim, lane, model):
+def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step, dim, lane,
+                    model):
     """Integrate rows lo, lo + step, ... below hi of ``Y`` (in place: final states) in
     len(lane) lanes (a strided block: every block gets a sample of the whole batch, so that
     the threads' blocks take similar times whatever the order of the points); the
     arguments are those of ``dopri5.integrate_batch_kernel`` plus the lane token and the
     model token (``model_token(lane_kind(rhs))``)."""
     n = len(dim)
+    t_end = opts.t_end
+    rtol = opts.rtol
+    atol = opts.atol
+    with_lyapunov = opts.with_lyapunov
     kind = len(model)
     lanes = len(lane)
     Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P0 = _rows(n)
@@ -222,7 +227,7 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
     W = np.zeros((P0 + n_p) * lanes)
     idx = np.full(lanes, -1, np.int64)
     acc = np.zeros((lanes, F.N_ACC))
-    detect = exit_tol > 0.0
+    detect = opts.exit_tol > 0.0
     dring = np.empty((lanes, F.EXIT_RING if detect else 0, n + 1))
     no_samples = np.empty((0, n))
     # scalar scratch: a lane's state, derivative, tangent, continuous extension
@@ -236,7 +241,6 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
     rc = np.empty((5, n))
     roots = np.empty(6)
     signs = np.empty(6)
-    fmax = float(max_steps)
     # the arrays of the per-step feature call, without reference counts (see ``borrow``)
     acc_b, FEATS_b, RINGS_b, dring_b, z_b, yn_b, rc_b, roots_b, signs_b, none_b = (
         borrowed(acc), borrowed(FEATS), borrowed(RINGS), borrowed(dring), borrowed(z),
@@ -247,10 +251,9 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
     active = 0
     for l in range(lanes):
         if nxt < hi:
-            _refill(W, l, lanes, n, rhs, jvp, Y[nxt], P[nxt], H_MAX[nxt], rtol, atol, t_end,
-                    with_lyapunov, z, k1, v, v1, work, fwork)
-            F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], t_end, t_window,
-                             dt_out)
+            _refill(W, l, lanes, n, rhs, jvp, Y[nxt], P[nxt], H_MAX[nxt], opts, z, k1, v, v1,
+                    work, fwork)
+            F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], opts)
             idx[l] = nxt
             nxt += step
             active += 1
@@ -260,7 +263,7 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
         for l in range(lanes):
             s = S * lanes + l
             status = step_stop(W[s + S_T * lanes], W[s + S_H * lanes], t_end,
-                               W[s + S_NACC * lanes] + W[s + S_NREJ * lanes], fmax,
+                               W[s + S_NACC * lanes] + W[s + S_NREJ * lanes], opts.max_steps,
                                W[s + S_LNF * lanes] != 0.0)
             live = W[s + S_ACT * lanes] != 0.0
             stop = live and W[s + S_DONE * lanes] == 0.0 and status != L.STATUS_OK
@@ -279,15 +282,13 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
                 acc[l, F.ACC_LYAP_SUM] = W[s + S_LSUM * lanes]
                 acc[l, F.ACC_LYAP_TIME] = W[s + S_LTIME * lanes]
                 acc[l, F.ACC_TANGENT_OK] = W[s + S_TOK * lanes]
-                F.features_finish(acc, l, FEATS, j, RINGS, dring, l, Y[j, 0],
+                F.features_finish(acc, dring, l, FEATS, j, RINGS, Y[j, 0],
                                   W[s + S_STATUS * lanes], W[s + S_NACC * lanes],
-                                  W[s + S_NREJ * lanes], W[s + S_T * lanes], t_end, t_window,
-                                  dt_out, with_lyapunov)
+                                  W[s + S_NREJ * lanes], W[s + S_T * lanes], opts)
                 if nxt < hi:
-                    _refill(W, l, lanes, n, rhs, jvp, Y[nxt], P[nxt], H_MAX[nxt], rtol, atol,
-                            t_end, with_lyapunov, z, k1, v, v1, work, fwork)
-                    F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], t_end,
-                                     t_window, dt_out)
+                    _refill(W, l, lanes, n, rhs, jvp, Y[nxt], P[nxt], H_MAX[nxt], opts, z, k1,
+                            v, v1, work, fwork)
+                    F.features_start(acc, l, FEATS, nxt, RINGS, no_samples, Y[nxt], opts)
                     idx[l] = nxt
                     nxt += step
                 else:
@@ -343,23 +344,20 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
                                    W[(K + 6 * n + i) * lanes + l], rtol, atol)
             ok, nonfinite, h_next, lf_next = control(esum / n, W[s + S_LF * lanes], h)
             live = W[s + S_ACT * lanes] != 0.0
-            accept = live and ok
-            reject = live and not ok
-            t = W[s + S_T * lanes]
-            tc = W[s + S_TC * lanes]
-            last = W[s + S_LAST * lanes] != 0.0
-            dt_c = h - tc
-            t_new = t + dt_c
-            W[s + S_TNEW * lanes] = t_end if last else t_new
-            W[s + S_TCNEW * lanes] = tc if last else (t_new - t) - dt_c
+            accept, reject, n_acc, n_rej = tally(live, ok, W[s + S_NACC * lanes],
+                                                 W[s + S_NREJ * lanes])
+            t_new, tc_new = advance_time(W[s + S_T * lanes], W[s + S_TC * lanes], h,
+                                         W[s + S_LAST * lanes] != 0.0, t_end)
+            W[s + S_TNEW * lanes] = t_new
+            W[s + S_TCNEW * lanes] = tc_new
             W[s + S_ACC * lanes] = 1.0 if accept else 0.0
             W[s + S_HNEXT * lanes] = h_next
             W[s + S_H * lanes] = h_next if reject else h
             W[s + S_LF * lanes] = lf_next if accept else W[s + S_LF * lanes]
             W[s + S_LNF * lanes] = (1.0 if nonfinite else 0.0) if live else W[s + S_LNF * lanes]
             W[s + S_LREJ * lanes] = 1.0 if reject else W[s + S_LREJ * lanes]
-            W[s + S_NACC * lanes] += 1.0 if accept else 0.0
-            W[s + S_NREJ * lanes] += 1.0 if reject else 0.0
+            W[s + S_NACC * lanes] = n_acc
+            W[s + S_NREJ * lanes] = n_rej
             for i in range(n):
                 c0, c1, c2, c3, c4 = dense_coefficients(
                     W[(Z + i) * lanes + l], W[(YN + i) * lanes + l], h, W[(K + i) * lanes + l],
@@ -382,11 +380,10 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
                 for q in range(5):
                     rc_b[q, i] = W[(RC + q * n + i) * lanes + l]
             j = idx[l]
-            exited = F.record_step(acc_b, l, rc_b, z_b, yn_b, W[s + S_T * lanes],
+            exited = F.record_step(acc_b, dring_b, l, rc_b, z_b, yn_b, W[s + S_T * lanes],
                                    W[s + S_TNEW * lanes], W[s + S_H * lanes],
-                                   W[s + S_LAST * lanes] != 0.0, t_end, t_window, dt_out, none_b,
-                                   FEATS_b, j, RINGS_b, dring_b, l, roots_b, signs_b, exit_tol,
-                                   WL[j])
+                                   W[s + S_LAST * lanes] != 0.0, opts, none_b, FEATS_b, RINGS_b,
+                                   j, roots_b, signs_b, WL[j])
             W[s + S_EXIT * lanes] = 1.0 if exited else 0.0
         # ---- renormalise the tangent vectors of the accepted lanes (before t and h move on)
         if with_lyapunov:
@@ -402,7 +399,8 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
                     nrm += vi * vi
                 lsum, ltime, ok, scale = F.tangent_growth(
                     math.sqrt(nrm), W[s + S_T * lanes], W[s + S_TNEW * lanes],
-                    W[s + S_H * lanes], t_window, W[s + S_LSUM * lanes], W[s + S_LTIME * lanes],
+                    W[s + S_H * lanes], opts.t_window, W[s + S_LSUM * lanes],
+                    W[s + S_LTIME * lanes],
                     W[s + S_TOK * lanes] != 0.0)
                 if accept:
                     W[s + S_LSUM * lanes] = lsum
@@ -419,14 +417,14 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
                 zi = W[(Z + i) * lanes + l]
                 yni = W[(YN + i) * lanes + l]
                 if accept:
-                    W[(C + i) * lanes + l] = (yni - zi) - W[(DC + i) * lanes + l]
+                    W[(C + i) * lanes + l] = compensation(zi, yni, W[(DC + i) * lanes + l])
                     W[(Z + i) * lanes + l] = yni
                     W[(K + i) * lanes + l] = W[(K + 6 * n + i) * lanes + l]
             h = W[s + S_H * lanes]
             ended = accept and (W[s + S_LAST * lanes] != 0.0 or W[s + S_EXIT * lanes] != 0.0)
             lrej = W[s + S_LREJ * lanes] != 0.0
             h_next = W[s + S_HNEXT * lanes]
-            h_acc = min(min(h_next, h) if lrej else h_next, W[s + S_HMAX * lanes])
+            h_acc = next_step(h_next, h, lrej, W[s + S_HMAX * lanes])
             go_on = accept and not ended
             W[s + S_H * lanes] = h_acc if go_on else h
             W[s + S_LREJ * lanes] = 0.0 if go_on else W[s + S_LREJ * lanes]
@@ -437,14 +435,11 @@ def integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, 
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
-def integrate_lanes_kernel(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out,
-                           max_steps, with_lyapunov, FEATS, RINGS, exit_tol, WL, block, dim, lane,
-                           model):
+def integrate_lanes_kernel(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, block, dim, lane, model):
     """``integrate_block`` over blocks of about ``block`` rows (block b: rows b, b + n_blocks,
     ...) in a ``prange`` loop."""
     N = Y.shape[0]
     n_blocks = (N + block - 1) // block
     for b in nb.prange(n_blocks):
-        integrate_block(rhs, jvp, Y, P, t_end, t_window, rtol, atol, H_MAX, dt_out, max_steps,
-                        with_lyapunov, FEATS, RINGS, exit_tol, WL, b, N, n_blocks, dim, lane,
+        integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, b, N, n_blocks, dim, lane,
                         model)
