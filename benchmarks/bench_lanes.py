@@ -10,7 +10,8 @@ rtol/atol 1e-3/1e-6 and 1e-8/1e-11. "ns/step" is wall time over all attempted st
     NUMBA_NUM_THREADS=1 python benchmarks/bench_lanes.py [--repeat 3]
 
 With an older pilotwave on PYTHONPATH (no ``kernel`` option), it times that version's batch
-kernel as "previous"; before the options record (``solvers.options``) it passes the settings
+kernel as "previous". "CPU ns/step" is the process's CPU time over the steps (on a loaded
+machine closer to the idle figure than the wall time); before the options record (``solvers.options``) it passes the settings
 positionally. ``--kernels lanes`` times the lane kernel only.
 """
 
@@ -38,7 +39,7 @@ def grid(n: int = 16):
     return P, Y, B
 
 
-def run(kernel: str | None, P, Y, B, rtol, atol, lyapunov) -> tuple[float, float, np.ndarray]:
+def run(kernel: str | None, P, Y, B, rtol, atol, lyapunov) -> tuple[float, float, np.ndarray, float]:
     model = get_model("full")
     F = np.zeros((len(B), L.N_FEATURES))
     R = np.full((len(B), 64, 5), np.nan)
@@ -52,10 +53,12 @@ def run(kernel: str | None, P, Y, B, rtol, atol, lyapunov) -> tuple[float, float
     except ImportError:
         args = (2000.0, 1000.0, rtol, atol, H, 0.1, 10**8, lyapunov, F, R, 0.0, 2 * np.pi / B)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     integrate_batch(model.rhs, model.jvp, Yk, P, *args, **kw)
     el = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     steps = F[:, L.STEPS_ACCEPTED].sum() + F[:, L.STEPS_REJECTED].sum()
-    return el, steps, F
+    return el, steps, F, cpu
 
 
 def main() -> None:
@@ -63,25 +66,33 @@ def main() -> None:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--kernels", default="lanes,scalar")
+    ap.add_argument("--save", help="write every run's features to this .npz (to compare two "
+                    "versions bitwise)")
     args = ap.parse_args()
+    saved = {}
     has_kernel = "kernel" in inspect.signature(integrate_batch).parameters
     kernels = args.kernels.split(",") if has_kernel else [None]
     P, Y, B = grid()
-    print("| kernel | Lyapunov | rtol | best s (all) | traj/s | ns/step | steps |")
-    print("|---|---|---|---|---|---|---|")
+    print("| kernel | Lyapunov | rtol | best s (all) | traj/s | ns/step | CPU ns/step | steps |")
+    print("|---|---|---|---|---|---|---|---|")
     for rtol, atol in TOLS:
         for lyap in (False, True):
             for k in kernels:
                 run(k, P[:2], Y[:2], B[:2], rtol, atol, lyap)      # compile / load
-                times = []
+                times, cpus = [], []
                 for _ in range(args.repeat):
-                    el, steps, _ = run(k, P, Y, B, rtol, atol, lyap)
+                    el, steps, F, cpu = run(k, P, Y, B, rtol, atol, lyap)
                     times.append(el)
+                    cpus.append(cpu)
+                    saved[f"{k}-{lyap}-{rtol:g}"] = F
                 best = min(times)
                 name = k if k else "previous (batch kernel of that version)"
                 print(f"| {name} | {'yes' if lyap else 'no'} | {rtol:g} | {best:.3f} "
                       f"({', '.join(f'{t:.3f}' for t in times)}) | {len(B) / best:.1f} | "
-                      f"{best / steps * 1e9:.1f} | {steps:.0f} |", flush=True)
+                      f"{best / steps * 1e9:.1f} | {min(cpus) / steps * 1e9:.1f} | {steps:.0f} |",
+                      flush=True)
+    if args.save:
+        np.savez(args.save, **saved)
 
 
 if __name__ == "__main__":

@@ -103,7 +103,7 @@ def test_lanes_tight_tolerance_and_failures_match_scalar():
     s = resolve_settings("default")
     Y[3, 1] = np.inf
     out = {}
-    for kernel in ("scalar", "lanes"):
+    for kernel in ("scalar", "lanes", "rows"):   # rows: what "auto" runs for < 16 rows
         F = np.zeros((len(B), L.N_FEATURES))
         R = np.full((len(B), 4, 5), np.nan)
         Yk = Y.copy()
@@ -112,6 +112,7 @@ def test_lanes_tight_tolerance_and_failures_match_scalar():
                         kernel=kernel)
         out[kernel] = (F, R, Yk)
     _assert_same(out["scalar"], out["lanes"])
+    _assert_same(out["scalar"], out["rows"])
     status = out["lanes"][0][:, L.STATUS]
     rest = np.delete(status, 3)
     assert status[3] == L.STATUS_NONFINITE

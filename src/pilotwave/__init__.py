@@ -5,3 +5,5 @@ Dormand-Prince 5(4) integrator in numba, behaviour classification and parameter 
 """
 
 __version__ = "0.1.0"
+
+from . import solvers  # noqa: E402,F401  (solvers.cache: numba's cache stamps before any kernel)

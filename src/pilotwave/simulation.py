@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
-import xarray as xr
 
 from . import __version__
 from .errors import ParameterError, check_range
@@ -24,6 +24,9 @@ from .solvers.batch import integrate_batch
 from .solvers.dopri5 import integrate
 from .solvers.options import options
 from .solvers.presets import SolverSettings, max_step_for, resolve_settings
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 DEFAULT_T_END = 2000.0
 DEFAULT_DT_OUT = 0.1
@@ -78,6 +81,8 @@ class Trajectory:
 
     def to_dataset(self) -> xr.Dataset:
         """The trajectory as an xarray Dataset: coordinate ``time``, one variable per state."""
+        import xarray as xr     # here, not at import: xarray (with pandas) takes ~1 s
+
         data = {v: ("time", self.samples[:, i]) for i, v in enumerate(self.model.variables)}
         ds = xr.Dataset(data, coords={"time": self.time})
         ds["time"].attrs.update(long_name="dimensionless time t / (T_F Me)")

@@ -90,6 +90,18 @@ def period_test_batch(rings, n_maxima, wavelengths, tol, out):
         out[j, 3] = d
 
 
+def period_tests(rings, n_maxima, wavelengths, tol, out) -> None:
+    """``period_test_batch``, or for fewer rows than ``solvers.batch.SMALL_BATCH`` the same
+    ``period_test`` row by row in this thread (no parallel kernel to compile for one point)."""
+    from ..solvers.batch import SMALL_BATCH
+
+    if rings.shape[0] >= SMALL_BATCH:
+        period_test_batch(rings, n_maxima, wavelengths, tol, out)
+        return
+    for j in range(rings.shape[0]):
+        out[j] = period_test(rings[j], int(n_maxima[j]), float(wavelengths[j]), float(tol))
+
+
 def return_tolerance(rtol: float) -> float:
     """Return-map tolerance tied to the integrator's rtol.
 

@@ -10,6 +10,7 @@ import sys
 import typer
 
 from ..errors import ParameterError
+from ..solvers.cache import announce_compilation
 from .app import app
 from . import commands  # noqa: F401  (registers the commands on ``app``)
 
@@ -23,6 +24,7 @@ _NO_ARGS = tuple(getattr(_cex, n) for n in ("NoArgsIsHelpError", "NoArgsIsHelp")
 
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
+    announce_compilation()      # a first run compiles kernels for a minute: say so on stderr
     command = typer.main.get_command(app)
     try:
         rc = command.main(args=argv, prog_name="pilotwave", standalone_mode=False)

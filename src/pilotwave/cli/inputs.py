@@ -4,10 +4,12 @@ sweep stores)."""
 from __future__ import annotations
 
 from pathlib import Path
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
+
+if TYPE_CHECKING:       # xarray is imported where a store is opened (it takes ~1 s)
+    import xarray as xr
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 

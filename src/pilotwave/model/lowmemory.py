@@ -6,7 +6,6 @@ import math
 
 import numba as nb
 import numpy as np
-from scipy.optimize import brentq
 
 from ..errors import ParameterError
 from ..solvers.sincos import cos, sin
@@ -65,6 +64,8 @@ def free_walker_speed(params: Params) -> float:
     if not c > 1.0:
         raise ParameterError("r", params.r, "must be > e for a low-memory free walker")
     # g(v) = c sin v - v is positive just right of 0 and negative at v = pi.
+    from scipy.optimize import brentq   # here, not at import: scipy.optimize takes ~0.5 s
+
     return brentq(lambda v: c * math.sin(v) - v, 1e-12, math.pi, xtol=1e-15, rtol=1e-15)
 
 

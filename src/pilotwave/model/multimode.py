@@ -28,7 +28,6 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
-from scipy.optimize import brentq
 
 from ..solvers.sincos import cos, sin
 from ..errors import ParameterError
@@ -148,6 +147,8 @@ def walker_speed(spec: Spectrum, r: float) -> float:
     i = int(idx[0])
     if vals[i + 1] == 0.0:
         return float(grid[i + 1])
+    from scipy.optimize import brentq   # here, not at import: scipy.optimize takes ~0.5 s
+
     return float(brentq(g, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15, maxiter=200))
 
 

@@ -1,8 +1,8 @@
 """Integration: one Dormand-Prince 5(4) method, for one trajectory or for a batch in SIMD lanes."""
 
-from .cache import clear_stale_kernels
+from .cache import install
 
-clear_stale_kernels()   # before any kernel is loaded from numba's cache (see solvers.cache)
+install()   # pilotwave's cache stamps, before any kernel is defined (see solvers.cache)
 
 from .layout import FEATURE_NAMES  # noqa: E402
 from .presets import PRESETS, SolverSettings, max_step_for, resolve_settings  # noqa: E402

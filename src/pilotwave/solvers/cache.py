@@ -1,27 +1,34 @@
-"""Clear pilotwave's compiled kernels when their sources change.
+"""Where pilotwave's compiled kernels are cached, and when they are stale.
 
-numba's on-disk cache (``cache=True``) checks only the source file of the function it cached,
-but a kernel has code from several files compiled into it: ``lanes`` inlines ``dopri5``,
+numba's on-disk cache (``cache=True``) stamps a cached function with a hash of its own source
+file, but a kernel has code from several files compiled into it: ``lanes`` inlines ``dopri5``,
 ``features``, ``sincos`` and ``explog``, the models' equations inline ``sincos``, and every
 kernel freezes ``layout``'s constants. An edit to one of those would leave stale machine code in
-the cache. So, once per process before anything is compiled, the sources of ``solvers`` and
-``model`` are hashed; when the hash differs from the one stamped beside the cache, the cached
-kernels of both packages are deleted (numba recompiles them) and the new hash is stamped.
+the cache. So ``install`` puts three locators of its own in front of numba's (for pilotwave's
+files only; numba's own order and places otherwise): the same directories as numba's
+user-provided (``NUMBA_CACHE_DIR``), in-tree (``__pycache__`` beside the source, when it is
+writable) and user-wide (``~/.cache/numba``, used when the package directory is not writable,
+e.g. a read-only install) locators, with a stamp that adds a hash of every source of
+``solvers`` and ``model`` (``sources_digest``). A changed source makes every kernel's index
+stale, wherever it lives, and numba recompiles; identical sources (a reinstall of the same
+version, which rewrites the files with new times) keep the cache.
 
-Only the in-tree ``__pycache__`` directories are handled (not a ``NUMBA_CACHE_DIR``); a
-directory that cannot be written is left alone.
+This uses numba's internal ``numba.core.caching`` classes; with a numba that lacks them,
+``install`` does nothing and numba's own stamps apply (kernels are then only refreshed when
+their own file changes: delete ``__pycache__`` after editing an inlined file).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from pathlib import Path
 
 PACKAGES = ("solvers", "model")
-STAMP = "pilotwave-kernels.stamp"
+ROOT = Path(__file__).resolve().parent.parent
 
 
-def sources_digest(root: Path) -> str:
+def sources_digest(root: Path = ROOT) -> str:
     """SHA-256 over the names and contents of the .py files of ``PACKAGES`` under ``root``."""
     h = hashlib.sha256()
     for pkg in PACKAGES:
@@ -31,22 +38,106 @@ def sources_digest(root: Path) -> str:
     return h.hexdigest()
 
 
-def clear_stale_kernels(root: Path | None = None) -> bool:
-    """Delete the cached kernels if the sources changed since they were stamped; returns True
-    when it deleted (or found nothing to keep)."""
-    root = Path(__file__).resolve().parent.parent if root is None else root
+@functools.lru_cache(maxsize=None)
+def _digest() -> str:
+    return sources_digest(ROOT)
+
+
+def _ours(py_file: str) -> bool:
     try:
-        digest = sources_digest(root)
-        stamp = root / "solvers" / "__pycache__" / STAMP
-        if stamp.is_file() and stamp.read_text() == digest:
-            return False
-        for pkg in PACKAGES:
-            cache = root / pkg / "__pycache__"
-            if cache.is_dir():
-                for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
-                    f.unlink(missing_ok=True)
-        stamp.parent.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-        return True
-    except OSError:
+        return Path(py_file).resolve().is_relative_to(ROOT)
+    except (OSError, ValueError):
         return False
+
+
+def _stamped(base):
+    """A subclass of numba's locator ``base`` for pilotwave's files, stamped with the digest."""
+
+    class Stamped(base):
+        def get_source_stamp(self):
+            return ("pilotwave-kernels", super().get_source_stamp(), _digest())
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return super().from_function(py_func, py_file) if _ours(py_file) else None
+
+    Stamped.__name__ = Stamped.__qualname__ = f"Pilotwave{base.__name__}"
+    return Stamped
+
+
+def install() -> bool:
+    """Put the stamped locators first in numba's list (once); True when they are in place."""
+    try:
+        from numba.core import caching as C
+        impl = C.CacheImpl if hasattr(C, "CacheImpl") else C._CacheImpl   # numba >= / < 0.61
+        bases = tuple(getattr(C, name) if hasattr(C, name) else getattr(C, "_" + name)
+                      for name in ("UserProvidedCacheLocator", "InTreeCacheLocator",
+                                   "UserWideCacheLocator"))
+    except (ImportError, AttributeError):  # pragma: no cover - another numba
+        return False
+    if any(getattr(c, "__name__", "").startswith("Pilotwave") for c in impl._locator_classes):
+        return True
+    impl._locator_classes = [_stamped(b) for b in bases] + list(impl._locator_classes)
+    return True
+
+
+def cache_dir_of(dispatcher) -> str | None:
+    """The directory in which numba caches ``dispatcher`` (None: not cached)."""
+    cache = getattr(dispatcher, "_cache", None)
+    impl = getattr(cache, "_impl", None)
+    loc = getattr(impl, "locator", None)
+    return loc.get_cache_path() if loc is not None else None
+
+
+class _CompileNotice:
+    """A numba event listener that says on stderr when one of pilotwave's kernels is being
+    compiled (it is not when it loads from the cache) and how long that took."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.t0 = 0.0
+        self.name = ""
+
+    def on_start(self, ev) -> None:
+        if self.depth == 0:
+            import time
+
+            py = getattr(ev.data.get("dispatcher"), "py_func", None)
+            self.name = getattr(py, "__qualname__", "") if getattr(
+                py, "__module__", "").startswith("pilotwave") else ""
+            self.t0 = time.perf_counter()
+            if self.name:
+                self.write(f"pilotwave: compiling kernels (once; cached on disk for later "
+                           f"runs): {self.name} ...")
+        self.depth += 1
+
+    def on_end(self, ev) -> None:
+        self.depth -= 1
+        if self.depth == 0 and self.name:
+            import time
+
+            self.write(f"pilotwave: compiled {self.name} in {time.perf_counter() - self.t0:.0f} s")
+
+    @staticmethod
+    def write(line: str) -> None:
+        import sys
+
+        sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+
+
+_notice: list = []
+
+
+def announce_compilation() -> None:
+    """From now on, print a line on stderr when a pilotwave kernel starts and ends compiling
+    (the CLI turns this on: a first run compiles for a minute or more)."""
+    if _notice:
+        return
+    try:
+        from numba.core import event
+    except ImportError:  # pragma: no cover
+        return
+    listener = type("CompileNotice", (_CompileNotice, event.Listener), {})()
+    event.register("numba:compile", listener)
+    _notice.append(listener)

@@ -41,21 +41,22 @@ skipped when a bound proves the slope polynomial has no root in the step. Arithm
 
 Caching. Numba's on-disk cache only watches the source file of the cached function (not
 ``features``, ``sincos``, ``explog`` or ``layout``'s constants, which are compiled in):
-``solvers.cache`` clears the cached kernels when any source of ``solvers`` or ``model`` changes. It keys
-a compiled function by its argument types, and the type of a jitted function passed as an
-argument (``rhs``, ``jvp``) contains a per-process random identity, so without help every new
-process recompiles the kernel (~10-20 s) and the cache grows by one entry per process.
-``integrate`` and ``batch.integrate_batch`` first give ``rhs`` and ``jvp`` a deterministic
-identity (``stabilise_cache_identity``: module, name, the source file's mtime and size, a hash
-of the bytecode), after which the cache hits.
+``solvers.cache`` stamps every cached kernel with a hash of all sources of ``solvers`` and
+``model``. Numba keys a compiled function by its argument types, and the type of a jitted
+function passed as an argument (``rhs``, ``jvp``) contains a per-process random identity, so
+without help every new process recompiles the kernel (~10-20 s) and the cache grows by one
+entry per process. ``integrate`` and ``batch.integrate_batch`` first give ``rhs`` and ``jvp`` a
+deterministic identity (``stabilise_cache_identity``: module, name, a hash of the source file's
+contents and of the bytecode; not the file's time, so that reinstalling the same sources, which
+rewrites the files, keeps every compiled kernel), after which the cache hits.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import math
-import os
 
 import numba as nb
 import numpy as np
@@ -507,11 +508,17 @@ def stabilise_cache_identity(fn):
         path = inspect.getsourcefile(py)
         if path is None:
             return
-        st = os.stat(path)
         code = py.__code__
         digest = hashlib.sha256(code.co_code + repr(code.co_consts).encode()
                                 + repr(code.co_names).encode()).hexdigest()[:20]
         fn._set_uuid(f"pilotwave-stable:{py.__module__}.{py.__qualname__}:"
-                     f"{st.st_mtime_ns}:{st.st_size}:{digest}")
+                     f"{_file_digest(path)}:{digest}")
     except Exception:  # pragma: no cover - a numba without the hook: recompile per process
         return
+
+
+@functools.lru_cache(maxsize=None)
+def _file_digest(path: str) -> str:
+    """SHA-256 (20 hex digits) of a source file's contents (read once per process)."""
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:20]

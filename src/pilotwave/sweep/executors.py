@@ -50,6 +50,7 @@ import numpy as np
 from .. import __version__
 from ..analysis import RunConfig, evaluate_points
 from ..errors import ParameterError
+from ..solvers.batch import SMALL_BATCH
 from . import hooks
 from .plan import Chunk
 from .spec import SweepSpec
@@ -66,9 +67,11 @@ def compute_chunk(points: dict[str, np.ndarray], config: RunConfig) -> dict[str,
     return {n: np.ascontiguousarray(out[n], dtype=stored_dtype(n)) for n in STORED}
 
 
-def warm_up(config: RunConfig, points: dict[str, np.ndarray]) -> None:
-    """Compile the kernels for ``config``'s model on one short trajectory (numba JIT)."""
-    one = {k: v[:1] for k, v in points.items()}
+def warm_up(config: RunConfig, points: dict[str, np.ndarray], rows: int = SMALL_BATCH) -> None:
+    """Compile the kernels for ``config``'s model on a short run of ``rows`` copies of the first
+    point (numba JIT): as many as the batches of the sweep have (up to SMALL_BATCH), so that it
+    compiles the kernel those batches run (``solvers.batch.kernel_for``), and only that one."""
+    one = {k: np.repeat(v[:1], rows) for k, v in points.items()}
     t_end = min(config.t_end, 1.0)
     compute_chunk(one, replace(config, t_end=t_end, dt_out=min(config.dt_out, t_end / 100)))
 
@@ -130,7 +133,7 @@ class LocalExecutor:
         return f"local ({self.threads} numba threads)"
 
     def warm_up(self, spec: SweepSpec) -> None:
-        warm_up(spec.config, first_point(spec))
+        warm_up(spec.config, first_point(spec), min(spec.size, SMALL_BATCH))
 
     def map(self, chunks: Iterable[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
         """Consecutive chunks are computed together in one kernel call until the batch has

@@ -1,0 +1,112 @@
+"""Where compiled kernels are cached and when they are reused (solvers/cache.py, issue 17 item 2,
+issue 15 item 7): an install whose package directory is not writable caches in numba's user-wide
+directory, a reinstall of the same sources (new file times) keeps the kernels, and an edit of a
+file that kernels inline (not their own file) makes them stale wherever they are cached.
+
+Each case runs in a fresh process on a copy of the package, with a small kernel
+(``explog.log``, compiled in about a second) standing for all of them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import pilotwave
+
+PROBE = """
+import json
+from pilotwave.solvers import explog, cache
+from pilotwave.model import FULL
+from pilotwave.solvers.dopri5 import stabilise_cache_identity
+explog.log(2.0)
+stabilise_cache_identity(FULL.rhs)
+s = explog.log.stats
+print(json.dumps({"hits": sum(s.cache_hits.values()), "misses": sum(s.cache_misses.values()),
+                  "path": cache.cache_dir_of(explog.log), "rhs_id": FULL.rhs._uuid,
+                  "file": explog.__file__}))
+"""
+
+
+def _install(tmp_path: Path) -> Path:
+    site = tmp_path / "site"
+    shutil.copytree(Path(pilotwave.__file__).parent, site / "pilotwave",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    return site
+
+
+def _probe(site: Path, tmp_path: Path) -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE")}
+    env.update(PYTHONPATH=str(site), XDG_CACHE_HOME=str(tmp_path / "user-cache"),
+               HOME=str(tmp_path / "home"))
+    out = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True, text=True,
+                         check=True, cwd=tmp_path)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _reinstall(site: Path) -> None:
+    """What pip does to an installed package: the same contents, files written anew."""
+    later = time.time() + 100
+    for f in (site / "pilotwave").rglob("*.py"):
+        f.write_bytes(f.read_bytes())
+        os.utime(f, (later, later))
+
+
+def _edit_inlined_file(site: Path) -> None:
+    with open(site / "pilotwave" / "solvers" / "layout.py", "a") as f:
+        f.write("\n# an edit of a file that every kernel inlines\n")
+
+
+def test_in_tree_cache_survives_reinstall_and_goes_stale_on_an_inlined_edit(tmp_path):
+    site = _install(tmp_path)
+    first = _probe(site, tmp_path)
+    assert first["misses"] == 1 and first["hits"] == 0
+    assert Path(first["path"]) == Path(first["file"]).parent / "__pycache__"
+    again = _probe(site, tmp_path)
+    assert again["hits"] == 1 and again["misses"] == 0
+    _reinstall(site)
+    after = _probe(site, tmp_path)
+    assert after["hits"] == 1 and after["misses"] == 0
+    assert after["rhs_id"] == first["rhs_id"]   # kernels taking rhs keep their cache entry
+    _edit_inlined_file(site)
+    stale = _probe(site, tmp_path)
+    assert stale["misses"] == 1 and stale["hits"] == 0
+
+
+def test_unwritable_package_caches_user_wide(tmp_path):
+    site = _install(tmp_path)
+    # a package directory in which __pycache__ cannot be created (a plain file is in the way:
+    # unlike permission bits, this holds for root too)
+    for pkg in ("solvers", "model"):
+        (site / "pilotwave" / pkg / "__pycache__").write_text("not a directory")
+    first = _probe(site, tmp_path)
+    assert first["misses"] == 1
+    assert Path(first["path"]).is_relative_to(tmp_path / "user-cache" / "numba")
+    again = _probe(site, tmp_path)
+    assert again["hits"] == 1 and again["misses"] == 0
+    _edit_inlined_file(site)
+    stale = _probe(site, tmp_path)
+    assert stale["misses"] == 1 and stale["hits"] == 0
+
+
+@pytest.mark.parametrize("rows", [1, 15])
+def test_small_batches_run_the_one_trajectory_kernel(rows):
+    """Classifying a point compiles no parallel kernel: "auto" runs fewer than SMALL_BATCH rows
+    through ``dopri5.integrate_kernel`` (the lanes give bitwise the same, tests/test_lanes.py)."""
+    from pilotwave.model import get_model
+    from pilotwave.model.multimode import multimode_model
+    from pilotwave.solvers.batch import SMALL_BATCH, kernel_for
+
+    full, multi = get_model("full"), multimode_model("sin")
+    assert rows < SMALL_BATCH
+    assert kernel_for("auto", full.rhs, rows, full.dim) == "rows"
+    assert kernel_for("auto", full.rhs, SMALL_BATCH, full.dim) == "lanes"
+    assert kernel_for("auto", multi.rhs, SMALL_BATCH, multi.dim) == "scalar"
+    assert kernel_for("lanes", full.rhs, rows, full.dim) == "lanes"
