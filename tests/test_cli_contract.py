@@ -51,12 +51,14 @@ def test_no_lyapunov_keeps_every_class_and_only_drops_unneeded_exponents() -> No
            "B": np.array([5.0, 5.0, 5.0, 5.0, 5.0, 0.5]),
            "sigma": np.array([8.0, 10.0, 4.5, 10.0, 10.0, 10.0]),
            "r": np.array([15.0, 10.0, 19.5, 40.0, 3.0, 10.0])}
-    on = evaluate_points(pts, RunConfig(t_end=400.0))
-    off = evaluate_points(pts, RunConfig(t_end=400.0, lyapunov=False))
+    on = evaluate_points(pts, RunConfig(t_end=400.0, lyapunov=True))
+    off = evaluate_points(pts, RunConfig(t_end=400.0))      # the default: only where needed
     assert np.array_equal(on["behavior"], off["behavior"])
     assert np.array_equal(on["flags"], off["flags"] & ~np.int16(Flag.lyapunov_disagrees))
     rerun = np.isfinite(off["lyapunov"])
     assert rerun.any() and not rerun.all()        # some needed the exponent, some did not
+    assert np.array_equal(off["lyapunov_computed"], rerun.astype(np.int8))   # and say so
+    assert np.all(on["lyapunov_computed"] == 1)
     assert np.array_equal(on["lyapunov"][rerun], off["lyapunov"][rerun])
     # every point that got no exponent was decided without one: periodic or at rest
     assert np.all((off["maxima_per_period"][~rerun] > 0) | (off["behavior"][~rerun] == 0))
@@ -71,6 +73,15 @@ def test_json_is_strict_with_null_for_missing_numbers(capsys) -> None:
     d = strict_loads(out)
     assert d["behavior"] == "irregular" and d["period"] is None
     assert d["wavelengths_per_period"] is None and d["lyapunov"] > 0.02
+    assert d["lyapunov_computed"] is True       # an irregular class rests on the exponent
+    periodic = ["classify", "--sigma", "8", "--r", "15", "--A", "1", "--B", "5", "--t-end", "200",
+                "--json"]
+    for extra, computed in (([], False), (["--lyapunov", "all"], True)):
+        rc, out, _ = cli(periodic + extra, capsys)
+        d = strict_loads(out)
+        assert d["behavior"] == "back_and_forth" and d["lyapunov_computed"] is computed
+        assert (d["lyapunov"] is not None) is computed
+    refused(periodic + ["--lyapunov", "some"], capsys, "--lyapunov", "needed or all")
 
 
 def test_simulate_out_never_replaces_silently(tmp_path, capsys) -> None:

@@ -459,7 +459,7 @@ def test_changed_specification_is_refused_and_store_left_intact(tmp_path, refere
         (variant("B=1:3:4", "B=1,2,3,4"), "--vary B"),
         (variant("10", "11"), "--sigma"),
         (variant("4", "8"), "chunk_size"),
-        (GRID + ["--no-lyapunov"], "lyapunov"),
+        (GRID + ["--lyapunov", "all"], "lyapunov"),
         (GRID + ["--preset", "paper"], "preset"),
         (GRID + ["--rtol", "1e-7"], "rtol"),
         (GRID + ["--model", "lowmemory"], "model"),

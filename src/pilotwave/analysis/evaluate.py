@@ -11,9 +11,10 @@ from ..errors import ParameterError, as_float_array
 from ..model import InitialCondition, Model, Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_RING, DEFAULT_T_END, DEFAULT_WINDOW, check_times, run_batch
 from ..solvers import layout as L
+from ..solvers.batch import kernel_for
 from ..solvers.presets import SolverSettings, max_step_for, resolve_settings
 from .classify import Flag, Thresholds, classify
-from .periodicity import period_test_batch, return_tolerance, wavelength_of
+from .periodicity import period_tests, return_tolerance, wavelength_of
 
 SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
 # quantities of a disordered model's realisation, swept only with a ``+disorder[...]`` model:
@@ -31,6 +32,8 @@ OUTPUTS: dict[str, str] = {
     "sample_mean_velocity_run": "mean of X over uniform samples on [0, t_end] (paper's <X>)",
     "drift_velocity": "x shift per period / period for periodic orbits, else mean_velocity",
     "lyapunov": "largest Lyapunov exponent on the window (variational equations)",
+    "lyapunov_computed": "1 where the variational equations were integrated (every point with "
+                         "lyapunov=True, else those whose class rests on the exponent), else 0",
     "period": "period of the orbit (time), NaN if not periodic",
     "maxima_per_period": "local maxima of X per period (0: no period found)",
     "wavelengths_per_period": "x shift per period in wavelengths 2 pi/B (integer), NaN if aperiodic",
@@ -66,7 +69,10 @@ class RunConfig:
     window: float = DEFAULT_WINDOW
     dt_out: float = DEFAULT_DT_OUT
     settings: SolverSettings = field(default_factory=resolve_settings)
-    lyapunov: bool = True
+    # True: the Lyapunov exponent of every trajectory (a full exponent map, ``--lyapunov all``).
+    # False (default, ``--lyapunov needed``): only where the class rests on it (see
+    # ``evaluate_points``); the classes are the same, the variational equations double the state
+    lyapunov: bool = False
     thresholds: Thresholds = field(default_factory=Thresholds)
     # stop a trajectory once it is on a periodic orbit (return distance below a tenth of the
     # classifier's tolerance over >= 5 periods) and complete its window features from the orbit
@@ -205,6 +211,7 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
     """
     model, P, Y0, H, cols = prepare(points, config)
     B = cols["B"]
+    kernel = kernel_for(kernel, model.rhs, len(P), model.dim)   # the re-run below runs it too
 
     def run(rows: np.ndarray | slice, lyapunov: bool) -> dict[str, np.ndarray]:
         res = run_batch(model, P[rows], Y0[rows], H[rows], t_end=config.t_end,
@@ -215,12 +222,14 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
         return features_from_batch(res, B[rows], config, model.dim)
 
     out = run(slice(None), config.lyapunov)
+    out["lyapunov_computed"] = np.full(len(P), int(config.lyapunov), dtype=np.int8)
     if not config.lyapunov:
         undecided = np.flatnonzero(((out["flags"] & Flag.unconfirmed) != 0) & (out["status"] == 0))
         if undecided.size:
             again = run(undecided, True)
             for name, values in again.items():
                 out[name][undecided] = values
+            out["lyapunov_computed"][undecided] = 1
     return out
 
 
@@ -235,7 +244,7 @@ def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict
     wl = wavelength_of(B)
     per = np.zeros((N, 4))
     if N:
-        period_test_batch(res.maxima, F[:, L.N_MAXIMA], wl, return_tolerance(config.settings.rtol), per)
+        period_tests(res.maxima, F[:, L.N_MAXIMA], wl, return_tolerance(config.settings.rtol), per)
     f = {name: F[:, i] for i, name in enumerate(L.FEATURE_NAMES)}
     p = per[:, 0].astype(np.int32)
     periodic = p > 0
@@ -322,6 +331,7 @@ def classify_point(params: Params, ic: InitialCondition | str = "stationary",
         v = out[name][0]
         res[name] = v.item() if hasattr(v, "item") else v
     res["behavior"] = Behavior(int(out["behavior"][0])).name
+    res["lyapunov_computed"] = bool(out["lyapunov_computed"][0])
     res["flags"] = flag_names(int(out["flags"][0]))
     res["maxima_X"] = [float(v) for v in out["maxima_X"][0] if math.isfinite(v)]
     res["final_state"] = [float(v) for v in out["final_state"][0]]

@@ -24,7 +24,19 @@ Atol = Annotated[Optional[float], typer.Option("--atol", help="absolute toleranc
 MaxStep = Annotated[Optional[float], typer.Option("--max-step", help="largest step size")]
 Window = Annotated[float, typer.Option("--window", help="fraction of the run before the analysis window")]
 Json = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
-Lyapunov = Annotated[bool, typer.Option("--lyapunov/--no-lyapunov", help="compute the largest Lyapunov exponent (off: only for trajectories whose class needs it; the classes are the same)")]
+Lyapunov = Annotated[str, typer.Option("--lyapunov", help="where to compute the largest Lyapunov exponent: needed (only for trajectories whose class rests on it; lyapunov_computed says which) | all (every trajectory: a full exponent map; the classes are the same)")]
+NoLyapunov = Annotated[bool, typer.Option("--no-lyapunov", hidden=True, help="the same as --lyapunov needed (the default)")]
+
+
+def lyapunov_everywhere(lyapunov: str, no_lyapunov: bool = False) -> bool:
+    """``--lyapunov needed|all`` as ``RunConfig.lyapunov`` (True: all)."""
+    from ..errors import ParameterError
+
+    if lyapunov not in ("needed", "all"):
+        raise ParameterError("--lyapunov", lyapunov, "must be needed or all")
+    if no_lyapunov and lyapunov == "all":
+        raise ParameterError("--no-lyapunov", True, "contradicts --lyapunov all")
+    return lyapunov == "all"
 EarlyExit = Annotated[bool, typer.Option("--early-exit", help="stop trajectories settled on a periodic orbit and complete their features from the orbit (faster; see docs/architecture.md)")]
 SamplesOut = Annotated[Optional[Path], typer.Option("--out", help="write the samples: .nc, .csv or .zarr")]
 OverwriteOut = Annotated[bool, typer.Option("--overwrite", help="replace an existing --out file (never a sweep store)")]

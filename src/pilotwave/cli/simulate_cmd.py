@@ -92,7 +92,8 @@ def classify(
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
     preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
-    max_step: o.MaxStep = None, window: o.Window = 0.5, lyapunov: o.Lyapunov = True,
+    max_step: o.MaxStep = None, window: o.Window = 0.5, lyapunov: o.Lyapunov = "needed",
+    no_lyapunov: o.NoLyapunov = False,
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
 ) -> None:
@@ -107,7 +108,8 @@ def classify(
     init = as_ic(ic, x0, X0, perturbation)
     cfg = RunConfig(model=model, ic=init.kind, perturbation=perturbation, t_end=t_end,
                     window=window, dt_out=dt_out,
-                    settings=resolve_settings(preset, rtol, atol, max_step), lyapunov=lyapunov)
+                    settings=resolve_settings(preset, rtol, atol, max_step),
+                    lyapunov=o.lyapunov_everywhere(lyapunov, no_lyapunov))
     res = classify_point(params, init, cfg)
     if out is not None or plot is not None:
         tr = trajectory(params, init, model=model, t_end=t_end, dt_out=dt_out, preset=preset,

@@ -29,7 +29,8 @@ def sweep(
     t_end: o.TEnd = DEFAULT_T_END, dt_out: o.DtOut = DEFAULT_DT_OUT,
     window: o.Window = DEFAULT_WINDOW, preset: o.Preset = "default",
     rtol: o.Rtol = None, atol: o.Atol = None, max_step: o.MaxStep = None,
-    lyapunov: o.Lyapunov = True, early_exit: o.EarlyExit = False,
+    lyapunov: o.Lyapunov = "needed", no_lyapunov: o.NoLyapunov = False,
+    early_exit: o.EarlyExit = False,
     chunk_size: Annotated[Optional[int], typer.Option("--chunk-size", help="Points per chunk (default 1024; a resumed store keeps its own).")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="local:N (a LocalCluster of N processes) or a dask address tcp://HOST:PORT; default: this machine's cores.")] = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a store that holds another sweep.")] = False,
@@ -52,7 +53,8 @@ def sweep(
     model = o.model_spec(model, wave, modes, decay, disorder, seed)
     spec = make_spec(vary, sigma=sigma, r=r, A=A, B=B, x0=x0, X0=X0, model=model, ic=ic,
                      perturbation=perturbation, t_end=t_end, window=window, dt_out=dt_out,
-                     preset=preset, rtol=rtol, atol=atol, max_step=max_step, lyapunov=lyapunov,
+                     preset=preset, rtol=rtol, atol=atol, max_step=max_step,
+                     lyapunov=o.lyapunov_everywhere(lyapunov, no_lyapunov),
                      early_exit=early_exit)
     try:
         report = run_sweep_report(spec, store, chunk_size=chunk_size, scheduler=scheduler,

@@ -58,7 +58,7 @@ def section_named(lines: list[str], opts) -> None:
               "|---|---|---|---|---|---|---|"]
     for panel, (A, B, s, r), words in NAMED:
         p = Params(s, r, A, B)
-        d = classify_point(p, "stationary", RunConfig(t_end=opts.t_end))
+        d = classify_point(p, "stationary", RunConfig(t_end=opts.t_end, lyapunov=True))
         q = classify_point(p, "stationary", RunConfig(t_end=opts.t_end, settings=resolve_settings("paper")))
         per = (f"{d['period']:.4g} ({d['maxima_per_period']}, {d['wavelengths_per_period']:+.0f})"
                if d["maxima_per_period"] else "aperiodic")

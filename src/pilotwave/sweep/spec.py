@@ -272,7 +272,7 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
               ic: str = "stationary", perturbation: float = 0.0, t_end: float = DEFAULT_T_END,
               window: float = DEFAULT_WINDOW, dt_out: float = DEFAULT_DT_OUT,
               preset: str = "default", rtol: float | None = None, atol: float | None = None,
-              lyapunov: bool = True, thresholds: Thresholds | None = None,
+              lyapunov: bool = False, thresholds: Thresholds | None = None,
               early_exit: bool = False, max_step: float | None = None) -> SweepSpec:
     """Build and fully validate a sweep specification.
 

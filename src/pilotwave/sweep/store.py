@@ -61,7 +61,7 @@ TRAILING: dict[str, tuple[str, int]] = {MAXIMA_VAR: (MAXIMUM_DIM, N_MAXIMA_STORE
                                         DISPLACEMENT_VAR: (CHECKPOINT_DIM, L.N_CHECKPOINTS)}
 CREATED_ATTR = "created"   # the only attribute that differs between two runs of the same sweep
 
-_INT8 = ("behavior", "status")
+_INT8 = ("behavior", "status", "lyapunov_computed")
 _INT16 = ("flags",)
 _INT64 = ("maxima_per_period", "n_maxima", "steps_accepted", "steps_rejected")
 STORED: tuple[str, ...] = tuple(OUTPUTS) + tuple(TRAILING)
