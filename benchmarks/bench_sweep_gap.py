@@ -11,7 +11,9 @@ as ``pilotwave sweep --json`` does (chunks, executor, warm-up, store in memory),
 ``trajectories_per_s`` is the figure the CLI prints; at the paper preset (rtol 1e-3, h <= t/10),
 with the default preset's linear step cap at the same tolerances, and at rtol 1e-8, with the
 Lyapunov exponent everywhere ("all") and only where needed. Prints traj/s, steps per trajectory
-and the share of rejected steps.
+and the share of rejected steps. ``--large`` instead times the issue's 64 x 64 grid (paper preset,
+Lyapunov everywhere) in one ``evaluate_points`` call, through ``run_sweep_report`` (chunks of
+1024) and in calls of 256.
 """
 
 from __future__ import annotations
@@ -64,12 +66,38 @@ def via_sweep(grid: str, setting: str, lyapunov: bool) -> float:
     return report.to_json()["trajectories_per_s"]
 
 
+def large() -> None:
+    A, B = np.meshgrid(np.linspace(0.25, 2, 64), np.linspace(0.5, 5, 64), indexing="ij")
+    pts = {"sigma": 10.0, "r": 10.0, "A": A.ravel(), "B": B.ravel()}
+    cfg = config("paper 1e-3", True)
+    spec = make_spec(["A=0.25:2:64", "B=0.5:5:64"], sigma=10.0, r=10.0, preset="paper",
+                     lyapunov=True)
+    t0 = time.perf_counter()
+    out = evaluate_points(pts, cfg)
+    el = time.perf_counter() - t0
+    steps = out["steps_accepted"].mean() + out["steps_rejected"].mean()
+    print(f"evaluate_points, one call of 4096: {4096 / el:.0f} traj/s ({el:.1f} s), "
+          f"steps/traj {steps:.0f}", flush=True)
+    r = run_sweep_report(spec, None, progress=False).to_json()
+    print(f"run_sweep_report (sweep --json): {r['trajectories_per_s']:.0f} traj/s, "
+          f"{r['chunks']} chunks", flush=True)
+    t0 = time.perf_counter()
+    for i in range(0, 4096, 256):
+        evaluate_points({k: (v[i:i + 256] if np.ndim(v) else v) for k, v in pts.items()}, cfg)
+    el = time.perf_counter() - t0
+    print(f"evaluate_points in calls of 256: {4096 / el:.0f} traj/s ({el:.1f} s)", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--settings", default=",".join(SETTINGS))
+    ap.add_argument("--large", action="store_true", help="the 64 x 64 comparison instead")
     args = ap.parse_args()
+    if args.large:
+        large()
+        return
     for grid in GRIDS:                                   # compile / load the kernels
         evaluate_points({k: (v[:16] if np.ndim(v) else v) for k, v in points(grid).items()},
                         RunConfig(t_end=10.0, lyapunov=True))
