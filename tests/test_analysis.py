@@ -31,6 +31,7 @@ def params(point) -> Params:
 
 
 def cfg(preset: str = "default", **kw) -> RunConfig:
+    kw.setdefault("lyapunov", True)     # these tests check exponents: compute them everywhere
     return RunConfig(settings=resolve_settings(preset), **kw)
 
 

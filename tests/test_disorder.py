@@ -196,7 +196,8 @@ def test_sweep_over_seed_and_strength_equals_per_point_models():
                 assert np.array_equal(got[name].values, ref[name][0]), (S, n, name)
             if S == 0.0:     # strength 0: the clean model bit for bit, whatever the seed
                 for name in ("behavior", "mean_velocity", "x_range", "lyapunov"):
-                    assert np.array_equal(got[name].values, clean[name][0]), (n, name)
+                    assert np.array_equal(got[name].values, clean[name][0],
+                                          equal_nan=True), (n, name)   # NaN: no exponent needed
     # different seeds at S > 0 are different realisations
     assert np.unique(ds.mean_velocity.sel(strength=0.6).values).size == 3
 
