@@ -315,7 +315,8 @@ def test_store_attributes_and_layout_complete(reference):
     assert ds.displacement.attrs["checkpoint_times"][-1] == at["t_end"]
     assert json.loads((reference / "displacement" / "zarr.json").read_text())["chunk_grid"][
         "configuration"]["chunk_shape"] == [1, 4, 12]
-    ints = {"behavior": np.int8, "status": np.int8, "flags": np.int16, "n_maxima": np.int64,
+    ints = {"behavior": np.int8, "status": np.int8, "lyapunov_computed": np.int8,
+            "flags": np.int16, "n_maxima": np.int64,
             "maxima_per_period": np.int64, "steps_accepted": np.int64, "steps_rejected": np.int64}
     for name in OUTPUTS:
         assert ds[name].dtype == ints.get(name, np.float64), name
