@@ -23,7 +23,8 @@ compile-time constant apart, so it can prove they do not alias).
   slow neighbour; a block is a run of trajectories that one thread takes (``prange``).
 
 Caching: this file inlines code from ``dopri5``, ``features``, ``sincos`` and ``explog``;
-``solvers.cache`` clears the compiled kernels when any of those files changes.
+``solvers.cache`` stamps the compiled kernels with a hash of those sources, so they are stale
+(recompiled) when any of them changes.
 """
 
 from __future__ import annotations
