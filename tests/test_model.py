@@ -179,7 +179,7 @@ def full_rhs_reference(y, p):
 
 
 def lowmemory_rhs_reference(y, p):
-    """Eq. (9) written out again."""
+    """Eq. (8) written out again."""
     s, r, A, B = p
     return np.array([y[1], s * ((r / math.e) * math.sin(y[1]) + A * math.sin(B * y[0]) - y[1])])
 

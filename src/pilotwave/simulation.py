@@ -110,7 +110,7 @@ def simulate(params: Params, ic: str | InitialCondition = "stationary", *, model
              rtol: float | None = None, atol: float | None = None, max_step: float | None = None,
              window: float = DEFAULT_WINDOW, lyapunov: bool = False,
              ring_size: int = DEFAULT_RING) -> xr.Dataset:
-    """Integrate one trajectory (paper eq. 3, or eq. 9 with ``model="lowmemory"``).
+    """Integrate one trajectory (paper eq. 3, or eq. 8 with ``model="lowmemory"``).
 
     Returns an xarray Dataset with coordinate ``time`` (0, dt_out, ... <= t_end) and one
     variable per state component (``x, X, Y, Z`` or ``x, v``); attributes hold parameters,

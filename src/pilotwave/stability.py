@@ -110,7 +110,7 @@ def _cubic_roots(coeffs: np.ndarray) -> np.ndarray:
 
 
 def _quadratic_roots(coeffs: np.ndarray) -> np.ndarray:
-    """Eq. (A-eigenvalues): lambda = b +- sqrt(b^2 + (-1)^k AB sigma), b = sigma/2 (r/e - 1).
+    """Eq. (A1): lambda = b +- sqrt(b^2 + (-1)^k AB sigma), b = sigma/2 (r/e - 1).
 
     The square root of a negative radicand is taken as i sqrt(-radicand) (the complex square
     root); for real roots the smaller one is q / (larger one), which avoids cancellation.
@@ -220,7 +220,7 @@ def _sorted(values: np.ndarray) -> np.ndarray:
 def eigenvalues(params: Params, k: int = 1, model: str | Model = "full") -> np.ndarray:
     """All eigenvalues of ``jacobian(params, k, model)``, by descending real part.
 
-    Full model: -1 and the roots of the cubic of eq. (4). Low-memory: eq. (A-eigenvalues).
+    Full model: -1 and the roots of the cubic of eq. (4). Low-memory: eq. (A1).
     """
     lin = _linearisation(model)
     poly = characteristic_polynomial(params, k, model)

@@ -11,7 +11,7 @@ Sigma = Annotated[Optional[float], typer.Option("--sigma", help="inverse dimensi
 R = Annotated[Optional[float], typer.Option("--r", help="wave-memory force coefficient r (>= 0)")]
 A = Annotated[Optional[float], typer.Option("--A", help="sinusoidal force amplitude A (>= 0)")]
 B = Annotated[Optional[float], typer.Option("--B", help="wavelength ratio B (> 0 where pi/B is used)")]
-Model = Annotated[str, typer.Option("--model", help="full (eq. 3), lowmemory (eqs. 8-9) or multimode (eq. 2, --wave)")]
+Model = Annotated[str, typer.Option("--model", help="full (eq. 3), lowmemory (eqs. 7-8) or multimode (eq. 2, --wave)")]
 IC = Annotated[str, typer.Option("--ic", help="stationary | walker | custom")]
 X0pos = Annotated[Optional[float], typer.Option("--x0", help="initial position (custom IC; default pi/B)")]
 X0vel = Annotated[Optional[float], typer.Option("--X0", help="initial velocity (custom IC: (x0, X0, X0, X0^2))")]

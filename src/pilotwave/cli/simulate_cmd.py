@@ -23,7 +23,7 @@ def simulate(
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
 ) -> None:
-    """Integrate one trajectory (paper eq. 3 or 9) and write samples or a figure."""
+    """Integrate one trajectory (paper eq. 3 or 8) and write samples or a figure."""
     from ..simulation import as_ic, trajectory
 
     check_outputs(out, overwrite, plot)

@@ -19,7 +19,7 @@ def stability(
     A: Annotated[float, typer.Option("--A", help="Potential force amplitude A (>= 0).")],
     B: Annotated[float, typer.Option("--B", help="Wavelength ratio B (>= 0; B = 0: no potential).")],
     k: Annotated[int, typer.Option("--k", help="State x = k pi/B: odd a trough, even a peak.")] = 1,
-    model: Annotated[str, typer.Option("--model", help="full (eq. 3) | lowmemory (eqs. 8-9)")] = "full",
+    model: Annotated[str, typer.Option("--model", help="full (eq. 3) | lowmemory (eqs. 7-8)")] = "full",
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Eigenvalues and stability of the stationary state x = k pi/B (paper eqs. 4-6, App. A)."""

@@ -1,4 +1,4 @@
-"""Models: parameters, initial conditions and right-hand sides (paper eqs. 3, 8-9)."""
+"""Models: parameters, initial conditions and right-hand sides (paper eqs. 3, 7-8)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The low-memory model of the paper, eqs. (8)-(9), state (x, v)."""
+"""The low-memory model of the paper, eqs. (7)-(8), state (x, v)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ INV_E = math.exp(-1.0)
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def rhs_at(Y, i, P, j, D, k, s):
-    """Eq. (9) on strided storage (state Y[i + c s], parameters (sigma, r, A, B) P[j + c s],
+    """Eq. (8) on strided storage (state Y[i + c s], parameters (sigma, r, A, B) P[j + c s],
     derivative D[k + c s]; see ``full.rhs_at``): x' = v, v' = sigma ((r/e) sin v + A sin(B x) - v)."""
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
     x, v = Y[i], Y[i + s]
@@ -28,7 +28,7 @@ def rhs_at(Y, i, P, j, D, k, s):
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def jvp_at(Y, i, P, j, V, m, D, k, s):
-    """The Jacobian of eq. (9) at Y[i + c s] applied to V[m + c s], into D[k + c s]."""
+    """The Jacobian of eq. (8) at Y[i + c s] applied to V[m + c s], into D[k + c s]."""
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
     x, v = Y[i], Y[i + s]
     D[k] = V[m + s]
@@ -37,13 +37,13 @@ def jvp_at(Y, i, P, j, V, m, D, k, s):
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def rhs(y, p, out):
-    """Eq. (9) for a state vector (``rhs_at`` with s = 1)."""
+    """Eq. (8) for a state vector (``rhs_at`` with s = 1)."""
     rhs_at(y, 0, p, 0, out, 0, 1)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def jvp(y, p, v, out):
-    """The Jacobian of eq. (9) at ``y`` applied to ``v`` (``jvp_at`` with s = 1)."""
+    """The Jacobian of eq. (8) at ``y`` applied to ``v`` (``jvp_at`` with s = 1)."""
     jvp_at(y, 0, p, 0, v, 0, out, 0, 1)
 
 
@@ -52,7 +52,7 @@ def pack(params: Params) -> np.ndarray:
 
 
 def jacobian(params: Params, y: np.ndarray) -> np.ndarray:
-    """The 2x2 Jacobian of eq. (9) (the appendix's matrix at y = (k pi/B, 0))."""
+    """The 2x2 Jacobian of eq. (8) (the appendix's matrix at y = (k pi/B, 0))."""
     s, r, A, B = params.sigma, params.r, params.A, params.B
     x, v = float(y[0]), float(y[1])
     return np.array([[0.0, 1.0],
@@ -88,5 +88,5 @@ LOWMEMORY = Model(
     pack=pack,
     initial_state=initial_state,
     jacobian=jacobian,
-    description="low-memory model, paper eqs. (8)-(9)",
+    description="low-memory model, paper eqs. (7)-(8)",
 )

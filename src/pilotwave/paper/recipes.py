@@ -131,7 +131,7 @@ FIGURES: dict[str, Figure] = {
                                                           "X0": 0.0}, ic="custom", kind="strip",
                  title="fig7c_rest"),
     ), 2),
-    "fig8": Figure("fig8", "Low-memory model (eqs. 8-9): (A, B) map at sigma = r = 5", (
+    "fig8": Figure("fig8", "Low-memory model (eq. 8): (A, B) map at sigma = r = 5", (
         MapPanel("a", AB_axes(), {"sigma": 5.0, "r": 5.0}, model="lowmemory", title="fig8"),
     ), 1),
 }
