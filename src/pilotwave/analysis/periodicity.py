@@ -106,3 +106,10 @@ def wavelength_of(B: np.ndarray | float) -> np.ndarray:
     B = np.asarray(B, dtype=float)
     with np.errstate(divide="ignore"):
         return np.where(B > 0, 2.0 * math.pi / np.where(B > 0, B, 1.0), np.inf)
+
+
+def signed_wavelengths(n: float) -> str:
+    """The integer shift per period for display: ``+3``, ``-2``, and ``0`` (never ``-0``, which
+    a rounded small negative float gives with ``:+.0f``)."""
+    k = int(round(n))
+    return f"{k:+d}" if k else "0"

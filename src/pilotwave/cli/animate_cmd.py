@@ -14,7 +14,7 @@ from .app import app
 @app.command()
 def animate(
     out: Annotated[Path, typer.Option("--out", help="animation file: .gif (Pillow) or .mp4 (ffmpeg)")],
-    sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
+    sigma: o.SigmaRequired, r: o.RRequired, A: o.ARequired, B: o.BRequired,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0,
     t_start: Annotated[Optional[float], typer.Option("--t-start", help="first frame time (default t_end - 50)")] = None,

@@ -8,6 +8,26 @@ from typing import Any
 
 import typer
 
+def _flags_show_no_value() -> None:
+    """typer's rich help prints a flag's type (``--json <bool>``) as if it took a value; print
+    none for flags and counters, as click's plain help does. (A no-op on a typer without
+    ``TyperOption.display_type_rich``.)"""
+    from typer import core
+
+    option = getattr(core, "TyperOption", None)
+    original = getattr(option, "display_type_rich", None)
+    if original is None or getattr(original, "_pilotwave", False):
+        return
+
+    def display_type_rich(self, ctx):
+        return None if (self.is_flag or self.count) else original(self, ctx)
+
+    display_type_rich._pilotwave = True  # type: ignore[attr-defined]
+    option.display_type_rich = display_type_rich
+
+
+_flags_show_no_value()
+
 app = typer.Typer(
     name="pilotwave",
     help="Dynamics of a walking-droplet wave-particle entity in a sinusoidal potential.",

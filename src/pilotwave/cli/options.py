@@ -7,10 +7,20 @@ from typing import Annotated, Optional
 
 import typer
 
-Sigma = Annotated[Optional[float], typer.Option("--sigma", help="inverse dimensionless mass sigma (> 0)")]
-R = Annotated[Optional[float], typer.Option("--r", help="wave-memory force coefficient r (>= 0)")]
-A = Annotated[Optional[float], typer.Option("--A", help="sinusoidal force amplitude A (>= 0)")]
-B = Annotated[Optional[float], typer.Option("--B", help="wavelength ratio B (> 0 where pi/B is used)")]
+_PARAM_HELP = {"sigma": "inverse dimensionless mass sigma (> 0)",
+               "r": "wave-memory force coefficient r (>= 0)",
+               "A": "sinusoidal force amplitude A (>= 0)",
+               "B": "wavelength ratio B (> 0 where pi/B is used)"}
+# optional where a sweep may vary them instead (``sweep``)
+Sigma = Annotated[Optional[float], typer.Option("--sigma", help=_PARAM_HELP["sigma"])]
+R = Annotated[Optional[float], typer.Option("--r", help=_PARAM_HELP["r"])]
+A = Annotated[Optional[float], typer.Option("--A", help=_PARAM_HELP["A"])]
+B = Annotated[Optional[float], typer.Option("--B", help=_PARAM_HELP["B"])]
+# required (marked so in --help) for the commands that run one point (simulate, classify, animate)
+SigmaRequired = Annotated[float, typer.Option("--sigma", help=_PARAM_HELP["sigma"])]
+RRequired = Annotated[float, typer.Option("--r", help=_PARAM_HELP["r"])]
+ARequired = Annotated[float, typer.Option("--A", help=_PARAM_HELP["A"])]
+BRequired = Annotated[float, typer.Option("--B", help=_PARAM_HELP["B"])]
 Model = Annotated[str, typer.Option("--model", help="full (eq. 3), lowmemory (eqs. 7-8) or multimode (eq. 2, --wave)")]
 IC = Annotated[str, typer.Option("--ic", help="stationary | walker | custom")]
 X0pos = Annotated[Optional[float], typer.Option("--x0", help="initial position (custom IC; default pi/B)")]
@@ -49,6 +59,9 @@ Disorder = Annotated[Optional[str], typer.Option("--disorder", help="disordered 
 Seed = Annotated[Optional[int], typer.Option("--seed", help="disorder realisation (with --disorder)")]
 
 
+MODEL_NAMES = ("full", "lowmemory", "multimode")
+
+
 def model_spec(model: str, wave: str | None = None, modes: int | None = None,
                decay: float | None = None, disorder: str | None = None,
                seed: int | None = None) -> str:
@@ -61,6 +74,9 @@ def model_spec(model: str, wave: str | None = None, modes: int | None = None,
     from ..errors import ParameterError
     from ..model import get_model
 
+    if model not in MODEL_NAMES:
+        raise ParameterError("model", model, f"must be one of {', '.join(MODEL_NAMES)} "
+                             "(multimode takes --wave, --modes, --decay; any of them --disorder)")
     if model != "multimode":
         for name, value in (("wave", wave), ("modes", modes), ("decay", decay)):
             if value is not None:

@@ -13,7 +13,7 @@ from .inputs import check_figure_path, check_samples_path
 
 @app.command()
 def simulate(
-    sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
+    sigma: o.SigmaRequired, r: o.RRequired, A: o.ARequired, B: o.BRequired,
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
@@ -86,7 +86,7 @@ def write_samples(ds, out: Path) -> None:
 
 @app.command()
 def classify(
-    sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
+    sigma: o.SigmaRequired, r: o.RRequired, A: o.ARequired, B: o.BRequired,
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
@@ -98,6 +98,7 @@ def classify(
 ) -> None:
     """Classify the long-time behaviour of one trajectory (paper Sec. IV)."""
     from ..analysis import RunConfig, classify_point
+    from ..analysis.periodicity import signed_wavelengths
     from ..simulation import as_ic, trajectory
     from ..solvers import resolve_settings
 
@@ -123,6 +124,6 @@ def classify(
                    f"|<X>|(samples) = {abs(res['sample_mean_velocity']):.6g}  "
                    f"lyapunov = {res['lyapunov']:.4g}  "
                    + (f"period = {period:.6g} ({res['maxima_per_period']} maxima, "
-                      f"{res['wavelengths_per_period']:+.0f} wavelengths)"
+                      f"{signed_wavelengths(res['wavelengths_per_period'])} wavelengths)"
                       if res['maxima_per_period'] else "aperiodic")
                    + (f"  flags: {', '.join(res['flags'])}" if res['flags'] else ""))

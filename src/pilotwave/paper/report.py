@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import __version__
 from ..analysis import Behavior, RunConfig, classify_point
+from ..analysis.periodicity import signed_wavelengths
 from ..model import Params
 from ..solvers import resolve_settings
 from ..stability import analyze, critical_r
@@ -60,7 +61,7 @@ def section_named(lines: list[str], opts) -> None:
         p = Params(s, r, A, B)
         d = classify_point(p, "stationary", RunConfig(t_end=opts.t_end))
         q = classify_point(p, "stationary", RunConfig(t_end=opts.t_end, settings=resolve_settings("paper")))
-        per = (f"{d['period']:.4g} ({d['maxima_per_period']}, {d['wavelengths_per_period']:+.0f})"
+        per = (f"{d['period']:.4g} ({d['maxima_per_period']}, {signed_wavelengths(d['wavelengths_per_period'])})"
                if d["maxima_per_period"] else "aperiodic")
         ok = "" if d["behavior"] == words else " **differs**"
         lines.append(f"| {panel} | ({A}, {B}, {s}, {r}) | {words} | {d['behavior']}{ok} | "
