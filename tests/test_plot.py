@@ -326,11 +326,10 @@ def test_stability_curve_A_B_is_the_hyperbola():
 
 
 @pytest.mark.parametrize("change", [
-    dict(initial_condition="walker"),
     dict(initial_condition="custom"),
     dict(model="lowmemory"),
 ])
-def test_stability_curve_only_for_full_model_started_at_rest(change):
+def test_stability_curve_only_for_full_model_started_at_rest_or_walking(change):
     for dims, coords, attrs in [(("sigma", "r"), (SIGMA, R), SIGMA_R),
                                 (("A", "B"), (np.linspace(0, 4, 5), np.linspace(0.5, 10, 6)),
                                  dict(sigma=10.0, r=10.0))]:
@@ -347,6 +346,14 @@ def test_stability_curve_not_on_other_axes_or_when_disabled():
     assert not lines(plot.behavior_map(ds, stability_curve=False), "stability_curve")
     ds = sweep(("sigma", "A"), (SIGMA, R), dict(B=5.0, r=10.0))
     assert not lines(plot.behavior_map(ds), "stability_curve")
+
+
+def test_stability_curve_on_walker_maps_as_in_fig6():
+    """The paper's text reads the black curve of Fig. 6(b) (walker start): the trough's
+    stability does not depend on where a trajectory starts."""
+    ds = sweep(("A", "B"), (np.linspace(0, 4, 5), np.linspace(0.5, 10, 6)),
+               dict(sigma=10.0, r=10.0, initial_condition="walker"))
+    assert lines(plot.behavior_map(ds), "stability_curve")
 
 
 def test_stability_curve_needs_the_stationary_ic_prefix_only():

@@ -28,12 +28,22 @@ def animate(
     from ..model import get_model
     from ..plot.animate import animate as run
     from ..simulation import as_ic, simulate
+    from ..sweep.progress import COMPILING, on_compile
 
     if get_model(model).name != "full":
         raise ParameterError("model", model, "animate draws the wave field h(x, t), which only the "
                              "full model's state (x, X, Y, Z) determines")
     params = o.params_from(sigma, r, A, B)
-    ds = simulate(params, as_ic(ic, x0, X0, perturbation), t_end=t_end, dt_out=min(0.05, t_end / 10),
-                  preset=preset)
+    with on_compile(lambda: _say(f"{COMPILING}; later runs load them from the disk cache"),
+                    lambda s: _say(f"kernels compiled in {s:.0f} s")):
+        ds = simulate(params, as_ic(ic, x0, X0, perturbation), t_end=t_end,
+                      dt_out=min(0.05, t_end / 10), preset=preset)
     lo = max(0.0, t_end - 50.0) if t_start is None else t_start
-    typer.echo(str(run(ds, out, frames=frames, fps=fps, t_range=(lo, t_end))))
+    typer.echo(str(run(ds, out, frames=frames, fps=fps, t_range=(lo, t_end), progress=True)))
+
+
+def _say(text: str) -> None:
+    import sys
+
+    sys.stderr.write(f"pilotwave animate: {text}\n")
+    sys.stderr.flush()

@@ -86,11 +86,11 @@ def basin_axes(B: float, r: float) -> tuple[Axis, Axis]:
 SIGMA_R = (Axis("sigma", 0.2, 40.0, 200, 32), Axis("r", 0.2, 50.0, 200, 32))
 
 FIGURES: dict[str, Figure] = {
-    "fig1": Figure("fig1", "Schematic: particle, sinusoidal potential and wave field h(x, t) "
-                   "of a real state (runaway walker, (A, B, sigma, r) = (1, 0.5, 10, 10))",
+    "fig1": Figure("fig1", "Schematic: particle, sinusoidal potential and wave field $h(x, t)$ "
+                   r"of a real state (runaway walker, $(A, B, \sigma, r) = (1, 0.5, 10, 10)$)",
                    (TrajectoryPanel("a", (1.0, 0.5, 10.0, 10.0), kind="schematic"),), 1),
     "fig2": Figure("fig2", "Linear stability of the stationary states (eqs. 4-6)", (), 2),
-    "fig3": Figure("fig3", "(sigma, r) maps and example trajectories", (
+    "fig3": Figure("fig3", r"$(\sigma, r)$ maps and example trajectories", (
         MapPanel("a", SIGMA_R, {"A": 1.0, "B": 5.0}, title="fig3a"),
         MapPanel("b", SIGMA_R, {"A": 1.0, "B": 0.5}, title="fig3b"),
         MapPanel("c", SIGMA_R, {"A": 0.5, "B": 0.5}, title="fig3c"),
@@ -105,7 +105,7 @@ FIGURES: dict[str, Figure] = {
         TrajectoryPanel("c", (1.05, 9.0, 10.0, 10.0), kind="intricate", t_range=(1000.0, 2000.0)),
         TrajectoryPanel("d", (0.6, 1.55, 10.0, 10.0), kind="intricate", t_range=(1000.0, 2000.0)),
     ), 2),
-    "fig5": Figure("fig5", "(A, B) maps: interference effects", tuple(
+    "fig5": Figure("fig5", "$(A, B)$ maps: interference effects", tuple(
         MapPanel(lab, AB_axes(), {"sigma": s, "r": r}, title=f"fig5{lab}")
         for lab, (s, r) in zip("abcdef", [(5, 20), (35, 35), (10, 20), (20, 50), (10, 100), (10, 10)])
     )),
@@ -118,7 +118,7 @@ FIGURES: dict[str, Figure] = {
         for lab, (A, B, s, r) in zip("cdef", [(2, 0.5, 35, 35), (1, 5, 10, 10), (1, 3.9, 10, 10),
                                                (1, 5.9, 10, 10)])
     )),
-    "fig7": Figure("fig7", "Bragg-like dips: |<X>| against B", (
+    "fig7": Figure("fig7", r"Bragg-like dips: $|\langle X\rangle|$ against $B$", (
         MapPanel("a", (Axis("B", 0.1, 6.0, 200, 32), Axis("X0", 0.0, 6.0, 200, 24)),
                  {"A": 1.0, "sigma": 10.0, "r": 10.0}, ic="custom", title="fig7ab"),
         MapPanel("b", (Axis("B", 0.1, 6.0, 200, 32), Axis("X0", 0.0, 6.0, 200, 24)),
@@ -131,7 +131,7 @@ FIGURES: dict[str, Figure] = {
                                                           "X0": 0.0}, ic="custom", kind="strip",
                  title="fig7c_rest"),
     ), 2),
-    "fig8": Figure("fig8", "Low-memory model (eq. 8): (A, B) map at sigma = r = 5", (
+    "fig8": Figure("fig8", r"Low-memory model (eq. 8): $(A, B)$ map at $\sigma = r = 5$", (
         MapPanel("a", AB_axes(), {"sigma": 5.0, "r": 5.0}, model="lowmemory", title="fig8"),
     ), 1),
 }

@@ -8,6 +8,7 @@ second run only redraws.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +38,7 @@ class Options:
     progress: bool = True
     chunk_size: int | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    announced: set[str] = field(default_factory=set)   # stores whose lines were printed
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -63,18 +65,55 @@ def store_path(opts: Options, panel: MapPanel) -> Path:
     return opts.out / STORE_DIR / f"{panel.store_name}-{tag}.zarr"
 
 
+def note(opts: Options, text: str) -> None:
+    """One progress line on stderr (terminal or not), unless progress is off."""
+    if opts.progress:
+        sys.stderr.write(f"pilotwave reproduce: {text}\n")
+        sys.stderr.flush()
+
+
+def chunk_size_for(n_points: int) -> int:
+    """Points per chunk of a new store: at least ``BAR_STEPS`` chunks, so that a quick store's
+    bar moves (one 1024-point chunk jumps from 0 to done), and at most the default 1024. The
+    local executor still joins consecutive chunks up to 64 trajectories per thread per kernel
+    call; 128-point chunks cost no measurable time (benchmarks/RESULTS.md, "Progress chunks")."""
+    from ..sweep import DEFAULT_CHUNK_SIZE
+
+    return max(MIN_CHUNK, min(DEFAULT_CHUNK_SIZE, math.ceil(n_points / BAR_STEPS)))
+
+
+BAR_STEPS = 8
+MIN_CHUNK = 128
+
+
 def run_map(panel: MapPanel, opts: Options) -> xr.Dataset:
-    """The sweep behind a map panel (resumed from / reused in its store)."""
-    from ..sweep import make_spec, run_sweep
+    """The sweep behind a map panel (resumed from / reused in its store), announced on stderr
+    as it starts and ends, with a bar labelled by the store on a terminal."""
+    from ..sweep import make_spec, run_sweep_report
+    from ..sweep.progress import labelled
 
     vary = {a.name: (a.start, a.stop, a.count(opts.quick, opts.grid)) for a in panel.axes}
     spec = make_spec(vary, model=panel.model, ic=panel.ic, t_end=opts.t_end, preset=opts.preset,
                      early_exit=opts.early_exit, **panel.fixed)
+    path = store_path(opts, panel)
+    chunk = opts.chunk_size
+    if chunk is None and not path.exists():   # an existing store keeps its own chunking
+        chunk = chunk_size_for(spec.size)
+    name = panel.store_name
+    if name not in opts.announced:
+        note(opts, f"{name}: start, {spec.size} trajectories ({path.name})")
     t0 = time.perf_counter()
-    ds = run_sweep(spec, store=store_path(opts, panel), scheduler=opts.scheduler,
-                   progress=opts.progress, chunk_size=opts.chunk_size)
-    opts.timings[panel.store_name] = opts.timings.get(panel.store_name, 0.0) + time.perf_counter() - t0
-    return ds
+    with labelled(name):
+        rep = run_sweep_report(spec, store=path, scheduler=opts.scheduler,
+                               progress=opts.progress, chunk_size=chunk)
+    seconds = time.perf_counter() - t0
+    opts.timings[name] = opts.timings.get(name, 0.0) + seconds
+    if name not in opts.announced:
+        done = (f"{rep.computed} computed in {seconds:.1f} s" if rep.computed else
+                f"reused from an earlier run ({seconds:.1f} s to open)")
+        note(opts, f"{name}: done, {spec.size} trajectories, {done}")
+        opts.announced.add(name)
+    return rep.dataset
 
 
 def run_trajectory(panel: TrajectoryPanel, opts: Options, dt_out: float = 0.01) -> xr.Dataset:
@@ -141,27 +180,59 @@ def build_fig2(fig_spec: Figure, opts: Options):
     return stability_summary()
 
 
+OVERLAY_GIDS = ("stability_curve", "free_walker")
+LEGEND_ENTRY_INCHES = 2.0     # width of one entry of the figure legend (the longest: r = r_c)
+
+
+def figure_legend(fig, axes, codes: list[np.ndarray]) -> None:
+    """One legend below all panels: every class drawn in any map and every overlay line drawn
+    in any panel (by label, once each), so no panel gets a legend of its own that would push
+    the columns apart or miss an overlay drawn elsewhere."""
+    from ..plot.style import behavior_handles
+
+    present = np.concatenate([np.ravel(c) for c in codes]) if codes else None
+    handles = behavior_handles(present) if codes else []
+    seen: dict[str, object] = {}
+    for ax in axes:
+        for line in ax.get_lines():
+            label = line.get_label()
+            if line.get_gid() in OVERLAY_GIDS and not label.startswith("_"):
+                seen.setdefault(label, line)
+    handles += list(seen.values())
+    if handles:
+        per_row = max(1, int(fig.get_size_inches()[0] // LEGEND_ENTRY_INCHES))
+        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), per_row),
+                   frameon=False, handlelength=1.6)
+
+
 def build_maps_and_trajectories(fig_spec: Figure, opts: Options):
-    """Figs. 3, 5, 6, 8: maps (and trajectories) on a grid of panels."""
+    """Figs. 3, 5, 6, 8: maps (and trajectories) on a grid of panels, one legend below."""
     from ..plot import behavior_map, space_time, velocity_map
 
     fig, rows = _grid_figure(len(fig_spec.panels), fig_spec.columns)
     axes = fig.subplots(rows, fig_spec.columns, squeeze=False).ravel()
+    codes = []
     for ax, panel in zip(axes, fig_spec.panels):
         if isinstance(panel, MapPanel):
             ds = run_map(panel, opts)
             if panel.kind == "velocity":
                 velocity_map(ds, ax=ax)
             else:
-                behavior_map(ds, ax=ax, legend=(panel is fig_spec.panels[0]))
+                behavior_map(ds, ax=ax, legend=False)
+                codes.append(ds["behavior"].values)
         else:
             ds = run_trajectory(panel, opts, dt_out=0.05)
             space_time(ds, ax=ax, t_range=clip_range(panel.t_range, opts.t_end))
             ax.set_title(point_title(panel.point))
-        label_panel(ax, panel.label)
+        if len(fig_spec.panels) > 1:
+            label_panel(ax, panel.label)
     for ax in axes[len(fig_spec.panels):]:
         ax.set_visible(False)
+    figure_legend(fig, axes, codes)
     return fig
+
+
+INSET_FREE = 0.62   # fig4: fraction of the axes height the data keeps below an inset
 
 
 def build_fig4(fig_spec: Figure, opts: Options):
@@ -171,7 +242,7 @@ def build_fig4(fig_spec: Figure, opts: Options):
 
     n = len(fig_spec.panels)
     fig = new_figure(10.0, 3.3 * n)
-    gs = fig.add_gridspec(n, 2, width_ratios=[1.5, 1.0])
+    gs = fig.add_gridspec(n, 2, width_ratios=[1.35, 1.0])
     for i, panel in enumerate(fig_spec.panels):
         ds = run_trajectory(panel, opts, dt_out=0.01)
         ax = fig.add_subplot(gs[i, 0])
@@ -181,14 +252,18 @@ def build_fig4(fig_spec: Figure, opts: Options):
         label_panel(ax, panel.label)
         if panel.inset is not None:
             lo, hi = clip_range(panel.inset, opts.t_end)
-            ins = ax.inset_axes([0.62, 0.62, 0.35, 0.33])
+            y0, y1 = ax.get_ylim()             # data in the lower 62 %, the inset above it
+            ax.set_ylim(y0, y0 + (y1 - y0) / INSET_FREE)
+            ins = ax.inset_axes([0.6, INSET_FREE + 0.04, 0.38, 0.94 - INSET_FREE])
             space_time(ds, ax=ins, t_range=(lo, hi), max_lines=40)
             ins.set_title("")
             ins.tick_params(labelsize=6)
             ins.set_xlabel("")
             ins.set_ylabel("")
+            ins.set_gid("inset")
         ax3 = fig.add_subplot(gs[i, 1], projection="3d")
         phase_space(ds, ax=ax3, t_range=t_range)
+        ax3.set_box_aspect(None, zoom=1.05)   # fill the cell: the default leaves a wide margin
     return fig
 
 
@@ -232,43 +307,63 @@ def dip_and_peak(walker: xr.Dataset, rest: xr.Dataset,
 
 
 def build_fig7(fig_spec: Figure, opts: Options):
+    """(a) classes and (b) |<X>| over (B, X0); (c) the two curves, under (a) with the same B
+    range; (d), (e) the velocity series at the walker curve's dip and the rest curve's first
+    small peak, marked in (c) by labelled arrows pointing at the curves."""
     from ..model import InitialCondition
     from ..plot import behavior_map, velocity_map, velocity_series
+    from ..plot.maps import edges
     from ..plot.style import new_figure
 
     panels = {p.label: p for p in fig_spec.panels}
-    fig = new_figure(11.0, 10.0)
-    gs = fig.add_gridspec(3, 2)
+    fig = new_figure(11.0, 9.0)
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.0, 1.0])
     grid = run_map(panels["a"], opts)
+    maps = []
     for k, (draw, lab) in enumerate(((behavior_map, "a"), (velocity_map, "b"))):
         a = fig.add_subplot(gs[0, k])
-        draw(grid, ax=a)
+        draw(grid, ax=a, **({"legend": False} if lab == "a" else {}))
         label_panel(a, lab)
+        maps.append(a)
     walker = run_map(panels["c"], opts)
     rest = run_map(panels["c0"], opts)
-    ax = fig.add_subplot(gs[1, :])
-    for ds, style, color, lab in ((walker, "-.", "#1f4fd6", r"$X_0=\sqrt{r-1}$"),
-                                  (rest, "-", "#d62728", r"$X_0=0$")):
+    ax = fig.add_subplot(gs[1, 0])
+    curves = {}
+    for key, ds, style, color, lab in (("walker", walker, "-.", "#1f4fd6", r"$X_0=\sqrt{r-1}$"),
+                                       ("rest", rest, "-", "#d62728", r"$X_0=0$")):
         B, v, _ = _curve(ds)
         ax.plot(B, v, style, color=color, label=lab, lw=1.2)
+        curves[key] = (B, v)
+    bx = edges(grid["B"].values, "B")
+    ax.set_xlim(bx.min(), bx.max())          # the B range of (a) and (b)
+    ax.set_ylim(0.0, 1.15)
     ax.set_xlabel(r"$B$")
     ax.set_ylabel(r"$|\langle X\rangle|/\sqrt{r-1}$")
-    ax.legend(frameon=False)
+    ax.legend(frameon=False, loc="lower left")
     ax.set_title("(c) " + r"$A=1,\ \sigma=r=10$", loc="left", fontsize=9)
+    codes = [grid["behavior"].values]
+    figure_legend(fig, maps, codes)
     b_dip, b_peak = dip_and_peak(walker, rest)
     fixed = panels["c"].fixed
-    for k, (B, X0, lab) in enumerate(((b_dip, 3.0, "d"), (b_peak, 0.0, "e"))):
-        a = fig.add_subplot(gs[2, k])
+    right = gs[1, 1].subgridspec(2, 1)
+    marks = ((b_dip, 3.0, "d", "walker", 0.25), (b_peak, 0.0, "e", "rest", 0.55))
+    for k, (B, X0, lab, key, rise) in enumerate(marks):
+        a = fig.add_subplot(right[k, 0])
         if B is None:
-            a.text(0.5, 0.5, "no such point on this grid", ha="center", transform=a.transAxes)
+            a.text(0.5, 0.5, f"({lab}) no such point on this grid", ha="center",
+                   transform=a.transAxes)
             a.set_axis_off()
             continue
-        ax.annotate("", xy=(B, 0.02), xytext=(B, 0.25), arrowprops=dict(arrowstyle="->"))
+        cb, cv = curves[key]
+        y = float(np.interp(B, cb, cv))
+        ax.annotate(f"({lab})", xy=(B, y), xytext=(B, min(y + rise, 1.1)), ha="center",
+                    fontsize=8, arrowprops=dict(arrowstyle="->", lw=0.9),
+                    gid=f"arrow_{lab}")
         ds = simulate(Params(fixed["sigma"], fixed["r"], fixed["A"], B),
                       InitialCondition("custom", X0=X0), t_end=opts.t_end, dt_out=0.01,
                       preset=opts.preset)
         velocity_series(ds, ax=a, t_range=clip_range((1950.0, 2000.0), opts.t_end))
-        a.set_title(f"({lab}) B = {B:.3f}, " + r"$X_0$" + f" = {X0:g}", loc="left", fontsize=9)
+        a.set_title(f"({lab}) $B = {B:.3f}$, $X_0 = {X0:g}$", loc="left", fontsize=9)
     return fig
 
 
@@ -281,9 +376,13 @@ BUILDERS = {"fig1": build_fig1, "fig2": build_fig2, "fig3": build_maps_and_traje
 def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = None,
               grid: int | None = None, t_end: float = 2000.0, preset: str = "default",
               scheduler: str | None = None, progress: bool = True,
-              report: str | Path | None = None, early_exit: bool = False) -> dict[str, object]:
-    """Draw the paper's figures (``only``: a subset, e.g. ["fig5"]) into ``out``."""
+              report: str | Path | bool | None = True, early_exit: bool = False) -> dict[str, object]:
+    """Draw the paper's figures (``only``: a subset, e.g. ["fig5"]) into ``out`` and write the
+    report on them (``report``: True for ``out/report.md``, a path, or False/None for none).
+    ``progress``: a line on stderr as each store starts and ends and while kernels compile,
+    and a bar per store on a terminal."""
     from ..plot import save
+    from ..sweep.progress import COMPILING, bar_is_live, on_compile
 
     names = list(FIGURES) if not only else list(only)
     for name in names:
@@ -294,24 +393,59 @@ def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = 
     opts.out.mkdir(parents=True, exist_ok=True)
     written: dict[str, list[str]] = {}
     seconds: dict[str, float] = {}
-    for name in names:
-        t0 = time.perf_counter()
-        fig = BUILDERS[name](FIGURES[name], opts)
-        fig.suptitle(f"{name}: {FIGURES[name].caption}", fontsize=10)
-        paths = []
-        for suffix in (".png", ".pdf"):
-            path = opts.out / f"{name}{suffix}"
-            fig_path = save(fig, path) if suffix == ".pdf" else _save_keep(fig, path)
-            paths.append(str(fig_path))
-        written[name] = paths
-        seconds[name] = time.perf_counter() - t0
-    summary: dict[str, object] = {"out": str(opts.out), "figures": written, "seconds": seconds,
-                                  "sweep_seconds": opts.timings, "resolution": opts.resolution}
-    if report is not None:
-        from .report import write_report
+    current = [""]
 
-        summary["report"] = str(write_report(opts, Path(report)))
+    def compiling() -> None:
+        if not bar_is_live():    # a bar says it in its label
+            note(opts, f"{current[0]}: {COMPILING}; later runs load them from the disk cache")
+
+    def compiled(s: float) -> None:
+        if not bar_is_live():
+            note(opts, f"{current[0]}: kernels compiled in {s:.0f} s")
+
+    with on_compile(compiling, compiled):
+        for name in names:
+            current[0] = name
+            t0 = time.perf_counter()
+            fig = BUILDERS[name](FIGURES[name], opts)
+            add_suptitle(fig, f"{name}: {FIGURES[name].caption}")
+            paths = []
+            for suffix in (".png", ".pdf"):
+                path = opts.out / f"{name}{suffix}"
+                fig_path = save(fig, path) if suffix == ".pdf" else _save_keep(fig, path)
+                paths.append(str(fig_path))
+            written[name] = paths
+            seconds[name] = time.perf_counter() - t0
+            note(opts, f"{name}: drawn in {seconds[name]:.1f} s ({', '.join(paths)})")
+        summary: dict[str, object] = {"out": str(opts.out), "figures": written, "seconds": seconds,
+                                      "sweep_seconds": opts.timings, "resolution": opts.resolution}
+        if report is not None and report is not False:
+            from .report import write_report
+
+            current[0] = "report"
+            path = opts.out / REPORT_NAME if report is True else Path(report)
+            summary["report"] = str(write_report(opts, path, names))
+            note(opts, f"report written to {summary['report']}")
     return summary
+
+
+REPORT_NAME = "report.md"
+
+
+def add_suptitle(fig, text: str) -> None:
+    """The figure's title, wrapped to the figure's width (a long caption would run off both
+    sides of a narrow figure); a ``$...$`` math segment is never split."""
+    import re
+
+    chars = max(30, int(fig.get_size_inches()[0] * 11))   # ~ 10 pt characters per line
+    lines, line = [], ""
+    for word in re.findall(r"\S*\$[^$]*\$\S*|\S+", text):
+        if line and len(line) + 1 + len(word) > chars:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    fig.suptitle("\n".join(lines + [line]), fontsize=10)
 
 
 def _save_keep(fig, path: Path) -> str:

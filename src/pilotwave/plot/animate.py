@@ -37,8 +37,10 @@ def frame_times(ds: xr.Dataset, frames: int, t_range: tuple[float, float] | None
 
 
 def animate(ds: xr.Dataset, out: str | Path, *, frames: int = 200, fps: int = 20,
-            t_range: tuple[float, float] | None = None, half_width: float | None = None) -> Path:
-    """Write the animation of a full-model trajectory to ``out`` (.gif or .mp4)."""
+            t_range: tuple[float, float] | None = None, half_width: float | None = None,
+            progress: bool = False) -> Path:
+    """Write the animation of a full-model trajectory to ``out`` (.gif or .mp4);
+    ``progress``: a bar of the frames written, on stderr when it is a terminal."""
     out = Path(out)
     if out.suffix not in (".gif", ".mp4"):
         raise ParameterError("out", str(out), "must end in .gif or .mp4")
@@ -94,5 +96,8 @@ def animate(ds: xr.Dataset, out: str | Path, *, frames: int = 200, fps: int = 20
     anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
     writer = PillowWriter(fps=fps) if out.suffix == ".gif" else FFMpegWriter(fps=fps)
     out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(out, writer=writer, dpi=90)
+    from ..sweep.progress import make_progress
+
+    with make_progress(progress, len(idx), 0, f"animate {out.name}", unit="frames") as bar:
+        anim.save(out, writer=writer, dpi=90, progress_callback=lambda i, n: bar.advance(1))
     return out

@@ -27,10 +27,15 @@ def localisation_figure(summary: xr.Dataset) -> Figure:
     ax1.set_ylabel("bounded fraction")
     ax1.set_ylim(-0.05, 1.05)
     ax2.plot(xv, summary["alpha"].values, "s-", color="C3")
-    for level, text in ((2.0, "ballistic"), (1.0, "diffusive"), (0.0, "localised")):
+    regimes = {2.0: "ballistic", 1.0: "diffusive", 0.0: "localised"}
+    for level in regimes:
         ax2.axhline(level, color="0.6", lw=0.8, ls=":")
-        ax2.annotate(text, (1.0, level), xycoords=("axes fraction", "data"), ha="right",
-                     va="bottom", fontsize=7, color="0.4")
+    # the regime names as right-hand tick labels: outside the data (never under a marker)
+    # and inside the layout (never clipped at the figure's edge)
+    names = ax2.secondary_yaxis("right")
+    names.set_yticks(list(regimes), labels=list(regimes.values()), fontsize=7, color="0.4")
+    names.tick_params(length=0)
+    names.set_gid("regimes")
     ax2.set_ylabel(r"MSD exponent $\alpha$")
     ax3.plot(xv, summary["speed"].values, "^-", color="C2")
     ax3.set_ylabel(r"mean $|\langle X\rangle|$")

@@ -212,8 +212,11 @@ def speed_label(variable: str, normalise: bool) -> str:
 
 
 def shows_stability_curve(ds: xr.Dataset) -> bool:
-    """The stationary trough's linear stability applies: full model, stationary IC."""
-    return ds.attrs.get("model", "full") == "full" and ic_kind(ds.attrs) == "stationary"
+    """The trough's linear stability boundary (a property of the parameters, whatever the
+    start) belongs on the full model's maps: started at rest it bounds the stationary
+    region (Figs. 3, 5), from a walker it shows where the stable state coexists with
+    walkers (Fig. 6a, b). Not on maps of initial conditions (other axes: no curve)."""
+    return ds.attrs.get("model", "full") == "full" and ic_kind(ds.attrs) in ("stationary", "walker")
 
 
 def _grid(lo: float, hi: float, positive: bool = True) -> np.ndarray:
@@ -281,7 +284,7 @@ def draw_free_walker(ax: Axes, ds: xr.Dataset, x: str, y: str) -> list[Line2D]:
     xlim, ylim = ax.get_xlim(), ax.get_ylim()
     other = y if x == "X0" else x
     lines: list[Line2D] = []
-    label = r"free walker, $X_0 = \pm\sqrt{r-1}$"
+    signs: list[float] = []
     if other == "r":
         rlim = xlim if x == "r" else ylim
         r = _grid(max(min(rlim), 1.0), max(rlim))
@@ -290,8 +293,8 @@ def draw_free_walker(ax: Axes, ds: xr.Dataset, x: str, y: str) -> list[Line2D]:
         for s in (1.0, -1.0):
             v = s * np.sqrt(r - 1.0)
             pts = (r, v) if x == "r" else (v, r)
-            lines += ax.plot(*pts, label=label if not lines else None, gid="free_walker",
-                             **FREE_WALKER_STYLE)
+            lines += ax.plot(*pts, gid="free_walker", **FREE_WALKER_STYLE)
+            signs.append(s)
     else:
         r = value(ds, "r")
         if r is None or not r > 1.0:
@@ -302,8 +305,11 @@ def draw_free_walker(ax: Axes, ds: xr.Dataset, x: str, y: str) -> list[Line2D]:
             if not min(vlim) <= v <= max(vlim):
                 continue
             draw = ax.axhline if y == "X0" else ax.axvline
-            lines.append(draw(v, label=label if not lines else None, gid="free_walker",
-                              **FREE_WALKER_STYLE))
+            lines.append(draw(v, gid="free_walker", **FREE_WALKER_STYLE))
+            signs.append(s)
+    if lines:   # the legend names the lines drawn: +-, + or - sqrt(r-1)
+        sign = r"\pm" if len(set(signs)) == 2 else ("" if signs[0] > 0 else "-")
+        lines[0].set_label(rf"free walker, $X_0 = {sign}\sqrt{{r-1}}$")
     ax.set_xlim(xlim)
     ax.set_ylim(ylim)
     return lines

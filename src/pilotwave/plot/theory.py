@@ -201,9 +201,12 @@ def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
             ms=4, zorder=5)
 
     # forces
+    # the wave and particle forces in rows above the highest crest, so no label crosses the wave
+    top = max(y_p, hmax) + 0.1 * hmax
+    ax.plot([x_d, x_d], [y_p, top + 0.75 * hmax], color="0.4", lw=0.6, ls=":")
     forces = [
-        (r"propulsion $-r\,\partial h/\partial x|_{x_d}$", Y, y_p + 0.38 * hmax),
-        (r"drag $-\dot{x}_d$", -X, y_p + 0.72 * hmax),
+        (r"propulsion $-r\,\partial h/\partial x|_{x_d}$", Y, top + 0.3 * hmax),
+        (r"drag $-\dot{x}_d$", -X, top + 0.65 * hmax),
         (r"$A\sin(Bx_d)$", A * math.sin(B * x_d), band - amp * 1.6),
     ]
     # arrow lengths relative to the largest force, but never to a round-off-sized one
@@ -221,7 +224,7 @@ def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
                 ha="left" if sign > 0 else "right", va="center", fontsize=8.5)
 
     ax.set_xlim(x[0], x[-1])
-    ax.set_ylim(band - amp * 2.3, y_p + 1.0 * hmax)
+    ax.set_ylim(band - amp * 2.3, top + 0.95 * hmax)
     ax.set_yticks([])
     for side in ("left", "right", "top"):
         ax.spines[side].set_visible(False)

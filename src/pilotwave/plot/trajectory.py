@@ -250,11 +250,29 @@ def phase_space(ds: xr.Dataset, ax: Axes | None = None, t_range: TRange = None, 
 # combined panels
 
 
+SHOWN_WINDOW = 50.0   # time units ``trajectory_panel`` shows by default (the end of the run)
+
+
 @styled
 def trajectory_panel(ds: xr.Dataset, t_range: TRange = None) -> Figure:
-    """Space-time plot on top, velocity series below (``pilotwave simulate --plot``)."""
-    fig = new_figure(7.0, 5.0)
-    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[1.4, 1.0])
+    """``pilotwave simulate --plot``: a strip of x_d over the whole run with the shown window
+    shaded, above the space-time plot and the velocity series of that window (``t_range``,
+    default the last ``SHOWN_WINDOW`` time units: a whole 0-2000 run at this size is a solid
+    band)."""
+    t = ds["time"].values
+    if t_range is None:
+        t_range = (max(float(t[0]), float(t[-1]) - SHOWN_WINDOW), float(t[-1]))
+    fig = new_figure(7.0, 6.0)
+    over, top, bottom = fig.subplots(3, 1, height_ratios=[0.55, 1.4, 1.0])
+    bottom.sharex(top)
+    idx = decimate(ds["x"].values)
+    over.plot(t[idx], ds["x"].values[idx], color=TRAJECTORY_COLOR, lw=LINE_WIDTH)
+    over.axvspan(*t_range, color="0.5", alpha=0.25, lw=0, gid="shown_window")
+    over.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1.0)
+    over.set_ylabel("$x_d$")
+    over.set_title(f"whole run; below: $t$ in [{t_range[0]:g}, {t_range[1]:g}] (shaded)",
+                   fontsize=9, loc="left")
+    over.set_gid("overview")
     space_time(ds, ax=top, t_range=t_range)
     velocity_series(ds, ax=bottom, t_range=t_range)
     top.set_xlabel("")
