@@ -91,3 +91,18 @@ def test_unknown_model_lists_the_names_first(command, tmp_path, capsys, monkeypa
                                      (-2.0, "-2"), (-0.6, "-1")])
 def test_shift_per_period_never_prints_minus_zero(n, text):
     assert signed_wavelengths(n) == text
+
+
+def test_times_are_kept_in_one_place(capsys, monkeypatch):
+    """`reproduce --help` refers to the README's Times table instead of quoting a time, and
+    the README states its times only in that table."""
+    from pathlib import Path
+
+    _, out, _ = run(["reproduce", "--help"], capsys, monkeypatch)
+    assert "Times" in out and not re.search(r"\d+\s*(min|minutes|s)\b", out)
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    table = readme[readme.index("### Times"):]
+    table = table[:table.index("\n\n", table.index("|"))]
+    outside = readme.replace(table, "")
+    assert not re.search(r"\d+\s*(min|minutes|h)\b", outside), "a time outside the Times table"
+    assert table.count("| first line") == table.count("| second line") == 1

@@ -242,7 +242,7 @@ def build_fig4(fig_spec: Figure, opts: Options):
 
     n = len(fig_spec.panels)
     fig = new_figure(10.0, 3.3 * n)
-    gs = fig.add_gridspec(n, 2, width_ratios=[1.35, 1.0])
+    gs = fig.add_gridspec(n, 2, width_ratios=[1.9, 1.0])   # the 3-D cell about square
     for i, panel in enumerate(fig_spec.panels):
         ds = run_trajectory(panel, opts, dt_out=0.01)
         ax = fig.add_subplot(gs[i, 0])
@@ -263,7 +263,7 @@ def build_fig4(fig_spec: Figure, opts: Options):
             ins.set_gid("inset")
         ax3 = fig.add_subplot(gs[i, 1], projection="3d")
         phase_space(ds, ax=ax3, t_range=t_range)
-        ax3.set_box_aspect(None, zoom=1.05)   # fill the cell: the default leaves a wide margin
+        ax3.set_box_aspect(None, zoom=0.85)   # room for the Z label
     return fig
 
 
@@ -323,6 +323,8 @@ def build_fig7(fig_spec: Figure, opts: Options):
     for k, (draw, lab) in enumerate(((behavior_map, "a"), (velocity_map, "b"))):
         a = fig.add_subplot(gs[0, k])
         draw(grid, ax=a, **({"legend": False} if lab == "a" else {}))
+        if a.get_legend() is not None:     # the figure's legend below names the overlays
+            a.get_legend().remove()
         label_panel(a, lab)
         maps.append(a)
     walker = run_map(panels["c"], opts)
@@ -346,8 +348,9 @@ def build_fig7(fig_spec: Figure, opts: Options):
     b_dip, b_peak = dip_and_peak(walker, rest)
     fixed = panels["c"].fixed
     right = gs[1, 1].subgridspec(2, 1)
-    marks = ((b_dip, 3.0, "d", "walker", 0.25), (b_peak, 0.0, "e", "rest", 0.55))
-    for k, (B, X0, lab, key, rise) in enumerate(marks):
+    dx = 0.05 * (bx.max() - bx.min())      # (d) to the left, (e) to the right: apart even at one B
+    marks = ((b_dip, 3.0, "d", "walker", 0.25, -dx), (b_peak, 0.0, "e", "rest", 0.45, dx))
+    for k, (B, X0, lab, key, rise, shift) in enumerate(marks):
         a = fig.add_subplot(right[k, 0])
         if B is None:
             a.text(0.5, 0.5, f"({lab}) no such point on this grid", ha="center",
@@ -356,7 +359,7 @@ def build_fig7(fig_spec: Figure, opts: Options):
             continue
         cb, cv = curves[key]
         y = float(np.interp(B, cb, cv))
-        ax.annotate(f"({lab})", xy=(B, y), xytext=(B, min(y + rise, 1.1)), ha="center",
+        ax.annotate(f"({lab})", xy=(B, y), xytext=(B + shift, min(y + rise, 1.1)), ha="center",
                     fontsize=8, arrowprops=dict(arrowstyle="->", lw=0.9),
                     gid=f"arrow_{lab}")
         ds = simulate(Params(fixed["sigma"], fixed["r"], fixed["A"], B),

@@ -112,7 +112,7 @@ def auto_max_lines(ax: Axes) -> int:
 
 def draw_potential_maxima(ax: Axes, B: float, lo: float, hi: float,
                           max_lines: int | None = None) -> int:
-    """Thin black lines at the maxima x = 2 k pi/B inside [lo, hi]; returns how many.
+    """Thin dashed black lines at the maxima x = 2 k pi/B inside [lo, hi]; returns how many.
 
     None are drawn when more than ``max_lines`` (default: ``auto_max_lines``) would show.
     """
@@ -125,8 +125,9 @@ def draw_potential_maxima(ax: Axes, B: float, lo: float, hi: float,
         max_lines = auto_max_lines(ax)
     if k.size == 0 or k.size > max_lines:
         return 0
+    # black and dashed: a thin solid line beside a blue trajectory reads as a second blue
     lines = ax.hlines(k * lam, 0.0, 1.0, transform=ax.get_yaxis_transform(), colors="k",
-                      linewidths=0.6, zorder=1)
+                      linewidths=0.7, linestyles=(0, (4, 3)), zorder=1)
     lines.set_gid("potential_maxima")
     return int(k.size)
 
