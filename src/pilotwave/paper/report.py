@@ -305,7 +305,7 @@ def section_multistability(lines: list[str], claims: list[Claim], run: Run) -> N
         if label == "c":
             ok = fr_near.get("runaway", 0.0) > 0.5 and fr_all.get("back_and_forth", 0.0) > 0.5
             local.append(Claim("Fig. 6(c)", "runaway near the free-walking speed, back-and-forth for most other starts",
-                               judged(ok), f"runaway {_pct(fr_near.get('runaway', 0.0))} with |X0| near "
+                               judged(ok), f"runaway {_pct(fr_near.get('runaway', 0.0))} with abs(X0) near "
                                f"sqrt(r-1); back-and-forth {_pct(fr_all.get('back_and_forth', 0.0))} overall"))
         if label in "de":
             m = _periodic_match(ds, panel)
