@@ -76,7 +76,7 @@ def chunk_size_for(n_points: int) -> int:
     """Points per chunk of a new store: at least ``BAR_STEPS`` chunks, so that a quick store's
     bar moves (one 1024-point chunk jumps from 0 to done), and at most the default 1024. The
     local executor still joins consecutive chunks up to 64 trajectories per thread per kernel
-    call; 128-point chunks cost no measurable time (benchmarks/RESULTS.md, "Progress chunks")."""
+    call (``benchmarks/bench_progress_chunks.py`` times 128- against 1024-point chunks)."""
     from ..sweep import DEFAULT_CHUNK_SIZE
 
     return max(MIN_CHUNK, min(DEFAULT_CHUNK_SIZE, math.ceil(n_points / BAR_STEPS)))
