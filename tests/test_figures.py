@@ -211,6 +211,7 @@ def test_fig7_arrows_are_labelled_apart_and_point_at_the_curves(built):
         assert y == pytest.approx(np.interp(B, xs, ys))      # the tip is on the curve
     # (c) has the B range of (a)
     assert ax.get_xlim() == pytest.approx(panel_axes(fig, "a").get_xlim())
+    assert ax.get_xlim() == pytest.approx(panel_axes(fig, "b").get_xlim())
     labels = legend_labels(fig)
     assert not any(r"\pm" in t for t in labels)                 # only +sqrt(r-1) is drawn
     titles = [a.get_title(loc=loc) for a in fig.axes for loc in ("left", "center", "right")]
