@@ -137,3 +137,20 @@ def test_animate_has_a_bar_of_frames(tmp_path, monkeypatch):
     ds.attrs.update(A=1.0, B=0.5, sigma=10.0, r=10.0)
     anim.animate(ds, tmp_path / "w.gif", frames=4, progress=True)
     assert made == [(4, "animate w.gif", "frames")] and sum(advanced) == 4
+
+
+def test_reproduce_says_when_kernels_compile_off_a_terminal(tmp_path, capsys, monkeypatch):
+    from pilotwave.plot.style import new_figure
+
+    def builder(spec, opts):
+        fresh_function()(1.0)
+        fresh_function()(1.0)
+        return new_figure(2.0, 2.0)
+
+    monkeypatch.setitem(rp.BUILDERS, "fig2", builder)
+    rp.reproduce(tmp_path, only=["fig2"], report=False)
+    err = capsys.readouterr().err.splitlines()
+    first = [e for e in err if progress.COMPILING in e]
+    assert len(first) == 1 and first[0].startswith("pilotwave reproduce: fig2: ")
+    assert any("compiling another kernel (once)" in e for e in err)
+    assert sum("kernels compiled in" in e for e in err) == 2

@@ -398,10 +398,13 @@ def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = 
     written: dict[str, list[str]] = {}
     seconds: dict[str, float] = {}
     current = [""]
+    compiles = [0]
 
     def compiling() -> None:
+        compiles[0] += 1
         if not bar_is_live():    # a bar says it in its label
-            note(opts, f"{current[0]}: {COMPILING}; later runs load them from the disk cache")
+            note(opts, f"{current[0]}: {COMPILING}; later runs load them from the disk cache"
+                 if compiles[0] == 1 else f"{current[0]}: compiling another kernel (once)")
 
     def compiled(s: float) -> None:
         if not bar_is_live():
