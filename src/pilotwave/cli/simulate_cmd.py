@@ -13,7 +13,7 @@ from .inputs import check_figure_path, check_samples_path
 
 @app.command()
 def simulate(
-    sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
+    sigma: o.SigmaRequired, r: o.RRequired, A: o.ARequired, B: o.BRequired,
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
@@ -23,7 +23,7 @@ def simulate(
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
 ) -> None:
-    """Integrate one trajectory (paper eq. 3 or 9) and write samples or a figure."""
+    """Integrate one trajectory (paper eq. 3 or 8) and write samples or a figure."""
     from ..simulation import as_ic, trajectory
 
     check_outputs(out, overwrite, plot)
@@ -86,7 +86,7 @@ def write_samples(ds, out: Path) -> None:
 
 @app.command()
 def classify(
-    sigma: o.Sigma = None, r: o.R = None, A: o.A = None, B: o.B = None,
+    sigma: o.SigmaRequired, r: o.RRequired, A: o.ARequired, B: o.BRequired,
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
@@ -99,6 +99,7 @@ def classify(
 ) -> None:
     """Classify the long-time behaviour of one trajectory (paper Sec. IV)."""
     from ..analysis import RunConfig, classify_point
+    from ..analysis.periodicity import signed_wavelengths
     from ..simulation import as_ic, trajectory
     from ..solvers import resolve_settings
 
@@ -125,6 +126,6 @@ def classify(
                    f"|<X>|(samples) = {abs(res['sample_mean_velocity']):.6g}  "
                    f"lyapunov = {res['lyapunov']:.4g}  "
                    + (f"period = {period:.6g} ({res['maxima_per_period']} maxima, "
-                      f"{res['wavelengths_per_period']:+.0f} wavelengths)"
+                      f"{signed_wavelengths(res['wavelengths_per_period'])} wavelengths)"
                       if res['maxima_per_period'] else "aperiodic")
                    + (f"  flags: {', '.join(res['flags'])}" if res['flags'] else ""))
