@@ -1,0 +1,508 @@
+"""The page: Panel widgets around the Bokeh figures, wired to the jobs (one ``ExploreView`` per
+browser session).
+
+Threads: widget and tap callbacks run on the server's event loop holding the document lock;
+map chunks and trajectories run on worker threads (``jobs``) and hand their results back with
+``Document.add_next_tick_callback``, the one Document method safe to call from another thread.
+Only the newest map job's snapshots are drawn, and of many snapshots queued while the loop was
+busy only the latest (``_pending``).
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import threading
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import panel as pn
+from bokeh.events import Tap
+
+from ..analysis import Behavior
+from ..errors import ParameterError
+from . import figures as F
+from .jobs import GATE, MapRunner, MapSnapshot
+from .orbit import Orbit, compute_orbit
+from .request import (AXES, COLOURS, DEFAULTS, ICS, MODELS, PRESETS, WAVES, MapRequest,
+                      parse_form)
+from .stored import StoredMap
+
+NUMERIC = ("x_min", "x_max", "y_min", "y_max", "resolution", "A", "B", "sigma", "r", "x0", "X0",
+           "t_end", "modes", "decay")
+LABELS = {"x_min": "horizontal min", "x_max": "horizontal max", "y_min": "vertical min",
+          "y_max": "vertical max", "resolution": "resolution (points per axis, <= 256)",
+          "x0": "x0 (custom IC; blank: pi/B)", "X0": "X0 (custom IC)", "t_end": "t_end",
+          "modes": "modes (multimode)", "decay": "decay (bessel-gauss)", "x_axis": "horizontal axis",
+          "y_axis": "vertical axis", "ic": "initial condition", "wave": "wave (multimode)",
+          "colour": "colour by"}
+CHOICES = {"model": MODELS, "wave": ("",) + WAVES, "ic": ICS, "x_axis": AXES, "y_axis": AXES,
+           "preset": PRESETS, "colour": COLOURS}
+
+
+def initial_form(args: dict[str, list[bytes]]) -> dict[str, str]:
+    """The form's starting values: the defaults, overridden by the page's query string
+    (``/?sigma=20&resolution=32``: a view can be bookmarked or shared)."""
+    form = dict(DEFAULTS)
+    for k, v in args.items():
+        if k in form and v:
+            raw = v[-1]
+            form[k] = raw.decode("utf-8", "replace") if isinstance(raw, bytes) else str(raw)
+    return form
+
+
+def display_values(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The four colourable/hovered quantities of a map's arrays."""
+    return {"behavior": values["behavior"], "speed": np.abs(values["sample_mean_velocity_run"]),
+            "lyapunov": values["lyapunov"], "period": values["period"]}
+
+
+def counts_text(behavior: np.ndarray) -> str:
+    b = behavior[np.isfinite(behavior)].astype(int)
+    parts = [f"{x.name} {int(np.count_nonzero(b == x.value))}" for x in Behavior
+             if np.any(b == x.value)]
+    return "counts: " + (", ".join(parts) if parts else "none yet")
+
+
+class ExploreView:
+    """One session's page."""
+
+    def __init__(self, store: Path | None = None) -> None:
+        self.doc = pn.state.curdoc
+        self.stored = StoredMap.open(store) if store is not None else None
+        self.request: MapRequest | None = None
+        self.shown: dict[str, Any] | None = None     # what the map draws now (arrays, coords)
+        self.selected: dict[str, float] | None = None
+        self.orbit: Orbit | None = None
+        self._orbit_count = 0
+        self._pending: dict[str, Any] | None = None
+        self._pending_lock = threading.Lock()
+        self.runner = MapRunner(self._publish)
+        self.initial = initial_form(pn.state.session_args or {})
+        self._build()
+        if self.stored is not None:
+            self._show_store()
+        else:
+            self.request_map()
+
+    # -- building ------------------------------------------------------------------------
+    def _build(self) -> None:
+        self.fields: dict[str, Any] = {}
+        self.errors: dict[str, pn.pane.HTML] = {}
+        controls = [pn.pane.HTML("<h2 style='margin:0'>pilotwave explore</h2>")]
+        for name in ("model", "wave", "modes", "decay", "ic", "x_axis", "x_min", "x_max",
+                     "y_axis", "y_min", "y_max", "resolution", "A", "B", "sigma", "r", "x0",
+                     "X0", "t_end", "preset", "colour"):
+            label = LABELS.get(name, name)
+            if name in CHOICES:
+                options = list(CHOICES[name])
+                w = pn.widgets.Select(name=label, options=options, width=260,
+                                      value=self.initial[name] if self.initial[name] in options
+                                      else DEFAULTS[name],
+                                      css_classes=[f"pw-field-{name}"])
+            else:
+                w = pn.widgets.TextInput(name=label, value=self.initial[name], width=260,
+                                         css_classes=[f"pw-field-{name}"])
+            w.param.watch(partial(self._changed, name), "value")
+            err = pn.pane.HTML("", css_classes=[f"pw-error-{name}"], styles={"color": "#b00020"},
+                               margin=(0, 10))
+            self.fields[name], self.errors[name] = w, err
+            controls += [w, err]
+        self.controls = pn.Column(*controls, width=290, scroll=True, height=900)
+
+        (self.map_fig, self.map_src, self.mappers, self.bar, self.lines,
+         self.sel_src) = F.map_figure()
+        self.map_fig.on_event(Tap, self._tap)
+        self.status = pn.pane.HTML("", css_classes=["pw-status"], width=560)
+        self.counts = pn.pane.HTML("", css_classes=["pw-counts"], width=560)
+        self.third = pn.widgets.IntSlider(name="third axis", start=0, end=1, value=0,
+                                          visible=False, width=400, css_classes=["pw-third"])
+        self.third.param.watch(lambda e: self._show_store(), "value")
+        self.store_path = pn.widgets.TextInput(name="save the map as a sweep store (on the server)",
+                                               value="explore.zarr", width=300)
+        self.save_store = pn.widgets.Button(name="save store", button_type="primary",
+                                            css_classes=["pw-save-store"])
+        self.save_store.on_click(self._save_store)
+        self.png = pn.widgets.FileDownload(callback=self._png, filename="explore.png",
+                                           label="download PNG", button_type="default",
+                                           css_classes=["pw-png"])
+        self.save_msg = pn.pane.HTML("", css_classes=["pw-save-msg"], width=560)
+        self.commands = pn.pane.HTML("", css_classes=["pw-commands"], width=560)
+        middle = pn.Column(self.third, pn.pane.Bokeh(self.map_fig), self.status, self.counts,
+                           pn.Row(self.store_path, self.save_store, self.png),
+                           self.save_msg, self.commands)
+
+        self.summary = pn.pane.HTML("<i>click a cell of the map to see its orbit</i>",
+                                    css_classes=["pw-orbit"], width=540)
+        self.x_fig, self.x_src, self.x_box = F.series_figure("x-t", "x")
+        self.v_fig, self.v_src, self.v_box = F.series_figure("X-t", "X", self.x_fig.x_range)
+        self.v_fig.xaxis.axis_label = "t"
+        self.phase = [F.phase_figure(f"phase-{k}") for k in range(3)]
+        self.wave_fig, self.wave_src, self.wave_dot = F.wave_figure()
+        self.wave_time = pn.widgets.IntSlider(name="wave field at sample", start=0, end=1,
+                                              value=0, width=500, css_classes=["pw-wave-time"])
+        self.wave_time.param.watch(lambda e: self._draw_wave(), "value")
+        self.wave_box = pn.Column(pn.pane.Bokeh(self.wave_fig), self.wave_time, visible=False)
+        right = pn.Column(self.summary, pn.pane.Bokeh(self.x_fig), pn.pane.Bokeh(self.v_fig),
+                          pn.Row(*(pn.pane.Bokeh(p) for p, _ in self.phase)), self.wave_box)
+        self.layout = pn.Row(self.controls, middle, right)
+        self._sync_visibility()
+
+    def panel(self) -> pn.Row:
+        return self.layout
+
+    # -- the form ------------------------------------------------------------------------
+    def form(self) -> dict[str, str]:
+        return {k: str(w.value) for k, w in self.fields.items()}
+
+    def _changed(self, name: str, event: Any) -> None:
+        self._sync_visibility()
+        if name == "colour":
+            self._redraw()
+            return
+        if self.stored is not None:
+            return
+        self.request_map()
+
+    def _sync_visibility(self) -> None:
+        multi = self.fields["model"].value == "multimode"
+        custom = self.fields["ic"].value == "custom"
+        for n in ("wave", "modes", "decay"):
+            self.fields[n].visible = multi
+        for n in ("x0", "X0"):
+            self.fields[n].visible = custom
+        swept = {self.fields["x_axis"].value, self.fields["y_axis"].value}
+        for n in ("A", "B", "sigma", "r", "x0", "X0"):
+            self.fields[n].disabled = n in swept
+
+    def request_map(self) -> None:
+        """Check the form; start the map it asks for (cancelling the running one), or show
+        what is wrong beside each bad field and compute nothing."""
+        req, errors = parse_form(self.form())
+        for name, pane in self.errors.items():
+            pane.object = html.escape(errors.get(name, ""))
+        if req is None:
+            self.runner.cancel()
+            self.status.object = ("<b style='color:#b00020'>not computed</b>: fix the fields "
+                                  "marked in red")
+            return
+        self.request = req
+        spec = req.spec()
+        job = self.runner.submit(spec)
+        self.status.object = f"map {job}: starting {spec.describe()}"
+        xc, yc = spec.axes[0].values, spec.axes[1].values
+        xlim, ylim = F.cell_edges(xc), F.cell_edges(yc)
+        self.map_fig.x_range.update(start=xlim[0], end=xlim[1])
+        self.map_fig.y_range.update(start=ylim[0], end=ylim[1])
+        self.map_fig.xaxis.axis_label = req.x.name
+        self.map_fig.yaxis.axis_label = req.y.name
+        self.map_fig.title.text = ", ".join(f"{k}={v:g}" for k, v in req.fixed.items()) + \
+            f"; {req.model}, IC {req.ic}, t_end {req.t_end:g}, preset {req.preset}"
+        self.lines.data = F.overlay_lines(req.x.name, req.y.name, req.fixed, req.model, req.ic,
+                                          xlim, ylim)
+        self.commands.object = self._commands_html()
+        if self.selected is not None:
+            sel = {k: v for k, v in self.selected.items() if k in (req.x.name, req.y.name)}
+            i = F.nearest(xc, sel.get(req.x.name, np.nan)) if len(sel) == 2 else None
+            j = F.nearest(yc, sel.get(req.y.name, np.nan)) if len(sel) == 2 else None
+            if i is not None and j is not None:
+                self._select(i, j)
+
+    def _commands_html(self) -> str:
+        if self.request is None:
+            return ""
+        lines = [self.request.sweep_command()]
+        if self.selected is not None and self.stored is None:
+            lines.append(self.request.classify_command(
+                {k: self.selected[k] for k in (self.request.x.name, self.request.y.name)}))
+        return ("reproduce this view:<pre style='white-space:pre-wrap;font-size:11px'>"
+                + "\n".join(html.escape(s) for s in lines) + "</pre>")
+
+    # -- the map ---------------------------------------------------------------------------
+    def _publish(self, snap: MapSnapshot) -> None:
+        """Worker thread: hand the snapshot's display arrays to the event loop (latest only)."""
+        shown = {n: snap.shown(n) for n in ("behavior", "sample_mean_velocity_run",
+                                            "lyapunov", "period")}
+        data = {"job": snap.job, "values": display_values(shown),
+                "xc": snap.spec.axes[0].values, "yc": snap.spec.axes[1].values,
+                "status": self._status_text(snap), "raw_behavior": snap.values["behavior"].copy()}
+        with self._pending_lock:
+            first = self._pending is None
+            self._pending = data
+        if first:
+            self.doc.add_next_tick_callback(self._draw_pending)
+
+    def _status_text(self, s: MapSnapshot) -> str:
+        shape = " x ".join(str(n) for n in s.spec.shape)
+        if s.error:
+            return f"map {s.job}: <b style='color:#b00020'>failed</b>: {html.escape(s.error)}"
+        if s.cancelled:
+            return f"map {s.job}: cancelled after {s.n_done} of {s.n_total} cells"
+        first = f", first pass {s.first_pass_s:.2f} s" if s.first_pass_s is not None else ""
+        if s.finished:
+            return (f"map {s.job} <b class='pw-done'>done</b>: {shape} cells in "
+                    f"{s.elapsed_s:.2f} s{first}")
+        return (f"map {s.job}: computing {shape}, {s.n_done} of {s.n_total} cells, "
+                f"showing every {s.stride}{'st' if s.stride == 1 else 'th'} cell, "
+                f"{s.elapsed_s:.1f} s{first}")
+
+    def _draw_pending(self) -> None:
+        with self._pending_lock:
+            data, self._pending = self._pending, None
+        if data is None or data["job"] != self.runner.current() or self.stored is not None:
+            return
+        self.shown = data
+        self.status.object = data["status"]
+        self.counts.object = counts_text(data["raw_behavior"])
+        self._redraw()
+
+    def _redraw(self) -> None:
+        if self.shown is None:
+            return
+        colour = self.fields["colour"].value
+        values = self.shown["values"]
+        self.map_src.data = F.image_data(values[colour], values, self.shown["xc"],
+                                         self.shown["yc"])
+        F.set_colouring(self.map_fig.select_one({"name": "map-image"}), self.mappers, self.bar,
+                        colour, values[colour])
+
+    # -- a store ------------------------------------------------------------------------------
+    def _show_store(self) -> None:
+        st = self.stored
+        assert st is not None
+        for w in self.fields.values():
+            if w is not self.fields["colour"]:
+                w.disabled = True
+        if st.third:
+            vals = st.third_values
+            self.third.visible = True
+            self.third.end = max(1, vals.size - 1)
+            self.third.name = f"{st.third} = {vals[self.third.value]:g} (index)"
+        k = self.third.value if st.third else 0
+        arrays = st.slice(k)
+        xc, yc = st.coords()
+        if yc is None:
+            yc = np.array([0.0])
+        self.shown = {"job": 0, "values": display_values(arrays), "xc": xc, "yc": yc}
+        xlim, ylim = F.cell_edges(xc), F.cell_edges(yc)
+        self.map_fig.x_range.update(start=xlim[0], end=xlim[1])
+        self.map_fig.y_range.update(start=ylim[0], end=ylim[1])
+        self.map_fig.xaxis.axis_label = st.x
+        self.map_fig.yaxis.axis_label = st.y or ""
+        cfg = st.spec.config
+        fixed = dict(st.spec.fixed)
+        if st.third:
+            fixed[st.third] = float(st.third_values[k])
+        self.map_fig.title.text = (f"{st.path.name}: " + ", ".join(f"{a}={v:g}" for a, v in
+                                                                   fixed.items())
+                                   + f"; {st.ds.attrs.get('model')}, IC {cfg.ic}")
+        if st.y:
+            self.lines.data = F.overlay_lines(st.x, st.y, fixed, str(st.ds.attrs.get("model")),
+                                              cfg.ic, xlim, ylim)
+        done, total = st.progress()
+        state = "complete" if done == total else f"<b>incomplete</b>: {done} of {total} chunks done"
+        self.status.object = f"store {html.escape(str(st.path))} ({state}), shown as stored"
+        self.counts.object = counts_text(arrays["behavior"])
+        self.save_store.disabled = True
+        self.commands.object = ("reproduce this store:<pre style='white-space:pre-wrap;"
+                                "font-size:11px'>pilotwave sweep "
+                                + html.escape(" ".join(f"--vary {a.describe()}" for a in st.spec.axes))
+                                + " ... (the store's spec attribute holds every setting)</pre>")
+        self._redraw()
+
+    # -- clicking ---------------------------------------------------------------------------
+    def _tap(self, event: Tap) -> None:
+        if self.shown is None or event.x is None or event.y is None:
+            return
+        i = F.nearest(self.shown["xc"], float(event.x))
+        j = F.nearest(self.shown["yc"], float(event.y))
+        if i is None or j is None:
+            return
+        self._select(i, j)
+
+    def _select(self, i: int, j: int) -> None:
+        """Mark cell (i, j) and compute its orbit on a worker thread."""
+        if self.stored is not None:
+            point = self.stored.point(i, j, self.third.value if self.stored.third else 0)
+            config = self.stored.spec.config
+            xc, yc = self.shown["xc"], self.shown["yc"]
+        else:
+            if self.request is None:
+                return
+            spec = self.request.spec()
+            xc, yc = spec.axes[0].values, spec.axes[1].values
+            point = dict(self.request.fixed)
+            point[self.request.x.name] = float(xc[i])
+            point[self.request.y.name] = float(yc[j])
+            config = spec.config
+        self.selected = point
+        wx = (F.cell_edges(xc)[1] - F.cell_edges(xc)[0]) / len(xc)
+        wy = (F.cell_edges(yc)[1] - F.cell_edges(yc)[0]) / len(yc)
+        self.sel_src.data = {"x": [float(xc[i])], "y": [float(yc[j])], "w": [wx], "h": [wy]}
+        self._orbit_count += 1
+        n = self._orbit_count
+        self.summary.object = f"<i>computing the orbit at {html.escape(_point_text(point))} ...</i>"
+        self.commands.object = self._commands_html() if self.stored is None else self.commands.object
+        cell = (i, j)
+
+        def work() -> None:
+            try:
+                orbit: Orbit | str = compute_orbit(point, config, GATE)
+            except ParameterError as exc:
+                orbit = str(exc)
+            except Exception as exc:  # noqa: BLE001 - shown on the page, the server lives
+                orbit = f"{type(exc).__name__}: {exc}"
+            self.doc.add_next_tick_callback(partial(self._draw_orbit, n, orbit, cell))
+
+        threading.Thread(target=work, name=f"pilotwave-orbit-{n}", daemon=True).start()
+
+    def _draw_orbit(self, n: int, orbit: Orbit | str, cell: tuple[int, int]) -> None:
+        if n != self._orbit_count:
+            return
+        if isinstance(orbit, str):
+            self.summary.object = f"<b style='color:#b00020'>no orbit</b>: {html.escape(orbit)}"
+            return
+        self.orbit = orbit
+        f = orbit.features
+        map_class = ""
+        if self.shown is not None:
+            code = self.shown["values"]["behavior"][cell]
+            if np.isfinite(code):
+                map_class = f" (map cell: <span class='pw-map-class'>{Behavior(int(code)).name}</span>)"
+        period = (f"period T = <span class='pw-period'>{f['period']:.4g}</span>, "
+                  f"{f['wavelengths_per_period']:+.0f} wavelengths per period"
+                  if np.isfinite(f["period"]) else "no period")
+        lyap = f"{f['lyapunov']:.4g}" if np.isfinite(f["lyapunov"]) else "not computed"
+        self.summary.object = (
+            f"<b class='pw-class'>{orbit.behavior}</b>{map_class} at "
+            f"{html.escape(_point_text(orbit.point))}<br>{period}; Lyapunov exponent {lyap}; "
+            f"|&lt;X&gt;| = {abs(f['sample_mean_velocity_run']):.4g}<ul style='margin:2px'>"
+            + "".join(f"<li>{html.escape(r)}</li>" for r in orbit.reasons)
+            + f"</ul><small>computed in {orbit.compute_s:.2f} s</small>")
+        idx = orbit.line_indices()
+        t = orbit.time[idx]
+        self.x_src.data = {"t": t, "v": orbit.samples[idx, 0]}
+        self.v_src.data = {"t": t, "v": orbit.samples[idx, 1]}
+        self.v_fig.yaxis.axis_label = orbit.variables[1]
+        for box in (self.x_box, self.v_box):
+            box.left, box.right = orbit.t_window, orbit.t_end
+        self._draw_phase(orbit)
+        self.wave_box.visible = orbit.has_wave_field
+        if orbit.has_wave_field:
+            self.wave_time.end = orbit.time.size - 1
+            self.wave_time.value = orbit.time.size - 1
+            self._draw_wave()
+
+    def _draw_phase(self, orbit: Orbit) -> None:
+        w = orbit.time >= orbit.t_window
+        s = orbit.samples[w]
+        names = orbit.variables
+        if orbit.model == "lowmemory" or len(names) < 4:
+            wl = 2 * np.pi / orbit.point["B"] if orbit.point["B"] > 0 else np.inf
+            pairs = [(np.mod(s[:, 0], wl) if np.isfinite(wl) else s[:, 0], s[:, 1],
+                      "x mod 2pi/B", names[1])]
+        else:
+            pairs = [(s[:, a], s[:, b], names[a], names[b]) for a, b in ((1, 2), (1, 3), (2, 3))]
+        for k, (p, src) in enumerate(self.phase):
+            if k < len(pairs):
+                a, b, na, nb = pairs[k]
+                keep = _thin(a, b)
+                src.data = {"a": a[keep], "b": b[keep]}
+                p.xaxis.axis_label, p.yaxis.axis_label = na, nb
+                p.visible = True
+            else:
+                p.visible = False
+
+    def _draw_wave(self) -> None:
+        o = self.orbit
+        if o is None or not o.has_wave_field:
+            return
+        k = int(self.wave_time.value)
+        xs, h = o.wave(k)
+        A, B = o.point["A"], o.point["B"]
+        base = float(np.min(h)) - 0.3
+        u = (A / B) * np.cos(B * xs) if B > 0 else np.zeros_like(xs)
+        span = float(np.ptp(u)) or 1.0
+        u = base - 0.2 - (u - u.min()) / span * 0.8
+        self.wave_src.data = {"x": xs, "h": h, "u": u}
+        x_d = float(o.samples[k, 0])
+        self.wave_dot.data = {"x": [x_d], "h": [float(np.interp(x_d, xs, h))]}
+        self.wave_fig.title.text = f"wave field h(x, t) at t = {o.time[k]:.2f}"
+
+    # -- leaving with something ---------------------------------------------------------------
+    def _png(self) -> io.BytesIO:
+        """The current map as a paper-style figure (``pilotwave.plot``)."""
+        from ..plot import behavior_map, velocity_map
+        from .export import map_dataset
+
+        buf = io.BytesIO()
+        if self.shown is None:
+            return buf
+        ds = map_dataset(*self._axes(), self.shown["xc"], self.shown["yc"],
+                         self.shown["values"], self._attrs())
+        colour = self.fields["colour"].value
+        if colour == "behavior":
+            fig = behavior_map(ds)
+        else:
+            var = {"speed": "sample_mean_velocity_run", "lyapunov": "lyapunov",
+                   "period": "period"}[colour]
+            fig = velocity_map(ds, variable=var)
+        fig.savefig(buf, format="png", dpi=150)
+        buf.seek(0)
+        return buf
+
+    def _axes(self) -> tuple[str, str]:
+        if self.stored is not None:
+            return self.stored.x, self.stored.y or "row"
+        assert self.request is not None
+        return self.request.x.name, self.request.y.name
+
+    def _attrs(self) -> dict[str, object]:
+        """model, initial condition and fixed values of the map shown (figure titles)."""
+        if self.stored is not None:
+            st = self.stored
+            attrs = {k: float(v) for k, v in st.spec.fixed.items()}
+            if st.third:
+                attrs[st.third] = float(st.third_values[self.third.value])
+            return attrs | {"model": str(st.ds.attrs.get("model")), "initial_condition": st.spec.config.ic}
+        assert self.request is not None
+        return dict(self.request.fixed) | {"model": self.request.model,
+                                           "initial_condition": self.request.ic}
+
+    def _save_store(self, event: Any = None) -> None:
+        if self.request is None:
+            return
+        spec = self.request.spec()
+        path = self.store_path.value.strip()
+        self.save_msg.object = f"writing {html.escape(path)} (the sweep engine, resumable) ..."
+
+        def work() -> None:
+            from ..cli.inputs import check_store_path
+            from ..sweep import run_sweep_report
+
+            try:
+                check_store_path(Path(path))
+                with GATE.background():
+                    rep = run_sweep_report(spec, path, progress=False)
+                msg = (f"saved {html.escape(path)}: {rep.trajectories} trajectories, "
+                       f"{rep.computed} computed now; open it with <code>pilotwave explore "
+                       f"{html.escape(path)}</code>")
+            except ParameterError as exc:
+                msg = f"<b style='color:#b00020'>not saved</b>: {html.escape(str(exc))}"
+            except Exception as exc:  # noqa: BLE001 - shown on the page, the server lives
+                msg = f"<b style='color:#b00020'>not saved</b>: {html.escape(repr(exc))}"
+            self.doc.add_next_tick_callback(partial(setattr, self.save_msg, "object", msg))
+
+        threading.Thread(target=work, name="pilotwave-save", daemon=True).start()
+
+
+def _thin(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    from ..plot.trajectory import decimate
+
+    return decimate(a, b, max_points=3000)
+
+
+def _point_text(point: dict[str, float]) -> str:
+    return ", ".join(f"{k} = {v:g}" for k, v in point.items())

@@ -1,0 +1,221 @@
+"""`pilotwave explore` in a real browser: Debian's Chromium, headless, driven by Playwright.
+
+The server runs as the user runs it (``python -m pilotwave explore``, loopback, a free port)
+and is stopped with Ctrl-C (SIGINT), which must end it cleanly. The page is loaded with a small
+grid in its query string; the checks are the paper's: at (A, B, sigma, r) = (1, 5, 8, 15)
+(Fig. 3(d)) the orbit is back-and-forth with period ~3.38, at sigma = 20 the cell is runaway.
+Both need the real settings of that cell (t_end = 2000, the paper preset), so the map is
+small (5 x 5) instead of short.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = os.environ.get("PILOTWAVE_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+# the first map may include compiling the kernels (~70 s each on a loaded 2-core machine)
+FIRST_MAP_S = 900
+STEP_S = 300
+# 5 x 5 cells with (A, B) = (1, 5) at the centre
+SMALL = "x_axis=B&x_min=1&x_max=9&y_axis=A&y_min=0&y_max=2&resolution=5&sigma=8&r=15&t_end=2000&preset=paper"
+SCREENSHOT_ENV = "PILOTWAVE_EXPLORE_SCREENSHOT"   # also write the screenshot there (docs)
+
+
+def have_browser() -> bool:
+    try:
+        import playwright  # noqa: F401
+    except ImportError:
+        return False
+    return Path(CHROMIUM).exists()
+
+
+needs_browser = pytest.mark.skipif(not have_browser(), reason=f"needs playwright and {CHROMIUM}")
+
+
+class Server:
+    def __init__(self, *args: str) -> None:
+        env = dict(os.environ)
+        src = Path(__file__).resolve().parents[1] / "src"
+        env["PYTHONPATH"] = os.pathsep.join([str(src), env.get("PYTHONPATH", "")])
+        self.proc = subprocess.Popen([sys.executable, "-m", "pilotwave", "explore", *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                     env=env)
+        line = self.proc.stdout.readline()
+        m = re.search(r"(http://127\.0\.0\.1:\d+/)", line)
+        if not m:
+            self.proc.kill()
+            raise AssertionError(f"no URL printed: {line!r} {self.proc.stderr.read()}")
+        self.url = m.group(1)
+
+    def stop(self) -> tuple[int, str, str]:
+        """Ctrl-C, as a user stops it."""
+        self.proc.send_signal(signal.SIGINT)
+        out, err = self.proc.communicate(timeout=60)
+        return self.proc.returncode, out, err
+
+
+@pytest.fixture
+def browser(tmp_path):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            str(tmp_path / "chromium-profile"), executable_path=CHROMIUM, args=CHROMIUM_ARGS,
+            headless=True, viewport={"width": 1500, "height": 1000})
+        try:
+            yield ctx
+        finally:
+            ctx.close()
+
+
+def text(page, css: str) -> str:
+    return page.locator(css).first.inner_text()
+
+
+def wait_text(page, css: str, pattern: str, timeout_s: float) -> str:
+    """Wait until the element's text matches ``pattern``; return the text."""
+    deadline = time.monotonic() + timeout_s
+    last = ""
+    while time.monotonic() < deadline:
+        loc = page.locator(css)
+        if loc.count():
+            last = loc.first.inner_text()
+            if re.search(pattern, last):
+                return last
+        page.wait_for_timeout(200)
+    raise AssertionError(f"{css}: {pattern!r} not seen in {timeout_s} s; last text {last!r}")
+
+
+def click_cell(page, x: float, y: float) -> None:
+    """Click the map at data coordinates (x, y), located through Bokeh's own view of the plot
+    (its frame's pixel box and the axis ranges)."""
+    box = page.evaluate("""() => {
+        const doc = Bokeh.documents[0];
+        const fig = doc.get_model_by_name('map');
+        const view = [...Bokeh.index.all_views()].find(v => v.model === fig)
+                     ?? Object.values(Bokeh.index).find(v => v.model === fig);
+        const r = view.canvas_view.el.getBoundingClientRect();
+        const f = view.frame.bbox;
+        return {left: r.left + f.left, top: r.top + f.top, width: f.width, height: f.height,
+                x0: fig.x_range.start, x1: fig.x_range.end, y0: fig.y_range.start,
+                y1: fig.y_range.end};
+    }""")
+    px = box["left"] + (x - box["x0"]) / (box["x1"] - box["x0"]) * box["width"]
+    py = box["top"] + (box["y1"] - y) / (box["y1"] - box["y0"]) * box["height"]
+    page.mouse.click(px, py)
+
+
+def shown_classes(page) -> np.ndarray:
+    """The class codes the page's map image holds (rows = vertical axis)."""
+    data = page.evaluate("""() => {
+        const r = Bokeh.documents[0].get_model_by_name('map-image');
+        const img = r.data_source.data.behavior[0];
+        return {values: Array.from(img, v => Number.isFinite(v) ? v : -1),
+                shape: img.shape ?? null};
+    }""")
+    return np.array(data["values"], dtype=float)
+
+
+@needs_browser
+def test_live_map_click_and_recompute(browser, tmp_path):
+    server = Server()
+    try:
+        page = browser.new_page()
+        page.goto(server.url + "?" + SMALL, wait_until="domcontentloaded", timeout=120_000)
+        wait_text(page, ".pw-status", r"map \d+ done", FIRST_MAP_S)
+        assert "counts:" in text(page, ".pw-counts")
+
+        t0 = time.monotonic()
+        click_cell(page, 5.0, 1.0)
+        summary = wait_text(page, ".pw-orbit", r"back_and_forth|runaway|stationary|irregular",
+                            STEP_S)
+        click_s = time.monotonic() - t0
+        assert "A = 1" in summary and "B = 5" in summary and "sigma = 8" in summary
+        assert text(page, ".pw-class") == "back_and_forth"
+        assert float(text(page, ".pw-period")) == pytest.approx(3.38, abs=0.02)
+        assert text(page, ".pw-map-class") == "back_and_forth"
+        print(f"click to drawn orbit: {click_s:.2f} s")
+
+        # sigma = 20: the map is recomputed and the same cell is runaway
+        sigma = page.locator(".pw-field-sigma input")
+        sigma.fill("20")
+        sigma.press("Enter")
+        wait_text(page, ".pw-status", r"map 2 done", STEP_S)
+        wait_text(page, ".pw-orbit", r"sigma = 20", STEP_S)
+        assert text(page, ".pw-class") == "runaway"
+        assert text(page, ".pw-map-class") == "runaway"
+        assert "--sigma 20.0" in text(page, ".pw-commands")
+
+        # bad input: a message beside the field, nothing computed, the server lives on
+        res = page.locator(".pw-field-resolution input")
+        res.fill("0")
+        res.press("Enter")
+        wait_text(page, ".pw-error-resolution", r"whole number from 1 to 256", 30)
+        assert "not computed" in text(page, ".pw-status")
+        x_max = page.locator(".pw-field-x_max input")
+        res.fill("5")
+        res.press("Enter")
+        x_max.fill("nan")
+        x_max.press("Enter")
+        wait_text(page, ".pw-error-x_max", r"not a finite number", 30)
+        x_max.fill("9")
+        x_max.press("Enter")
+        wait_text(page, ".pw-status", r"map \d+ done", STEP_S)
+
+        shot = tmp_path / "explore.png"
+        page.screenshot(path=str(shot), full_page=True)
+        assert shot.stat().st_size > 10_000
+        if os.environ.get(SCREENSHOT_ENV):
+            shutil.copy(shot, os.environ[SCREENSHOT_ENV])
+    finally:
+        rc, out, err = server.stop()
+    assert rc == 0, err
+    assert "stopped" in out and "Traceback" not in err
+
+
+@needs_browser
+def test_store_shows_its_classes(browser, tmp_path):
+    store = tmp_path / "s.zarr"
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).resolve().parents[1] / "src"),
+                                         env.get("PYTHONPATH", "")])
+    subprocess.run([sys.executable, "-m", "pilotwave", "sweep", "--vary", "B=1:9:4", "--vary",
+                    "A=0.5:2:3", "--sigma", "8", "--r", "15", "--preset", "paper", "--store",
+                    str(store), "--json"], check=True, capture_output=True, env=env, timeout=900)
+    from pilotwave.analysis import Behavior
+    from pilotwave.sweep import open_store
+
+    ds = open_store(store)
+    stored = ds["behavior"].transpose("A", "B").values.astype(float)   # rows = vertical (A)
+    server = Server(str(store))
+    try:
+        page = browser.new_page()
+        page.goto(server.url, wait_until="domcontentloaded", timeout=120_000)
+        wait_text(page, ".pw-status", r"store .*complete", STEP_S)
+        np.testing.assert_array_equal(shown_classes(page), stored.ravel())
+        counts = text(page, ".pw-counts")
+        for b in Behavior:
+            n = int(np.count_nonzero(stored == b.value))
+            assert (f"{b.name} {n}" in counts) == (n > 0), counts
+        # a click recomputes that trajectory with the store's spec: the same class
+        click_cell(page, float(ds.B.values[2]), float(ds.A.values[1]))
+        wait_text(page, ".pw-orbit", r"sigma = 8", STEP_S)
+        assert text(page, ".pw-class") == Behavior(int(stored[1, 2])).name
+    finally:
+        rc, out, err = server.stop()
+    assert rc == 0, err
