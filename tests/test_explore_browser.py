@@ -4,8 +4,9 @@ The server runs as the user runs it (``python -m pilotwave explore``, loopback, 
 and is stopped with Ctrl-C (SIGINT), which must end it cleanly. The page is loaded with a small
 grid in its query string; the checks are the paper's: at (A, B, sigma, r) = (1, 5, 8, 15)
 (Fig. 3(d)) the orbit is back-and-forth with period ~3.38, at sigma = 20 the cell is runaway.
-Both need the real settings of that cell (t_end = 2000, the paper preset), so the map is
-small (5 x 5) instead of short.
+Both hold from t_end = 300 on at the paper preset (measured: period 3.3774 at t_end 300, 500,
+1000; 3.3775 at 2000; sigma = 20 runaway with 3 wavelengths per period at all four), so the
+test runs t_end = 500 (a margin) on a 5 x 5 map.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 FIRST_MAP_S = 900
 STEP_S = 300
 # 5 x 5 cells with (A, B) = (1, 5) at the centre
-SMALL = "x_axis=B&x_min=1&x_max=9&y_axis=A&y_min=0&y_max=2&resolution=5&sigma=8&r=15&t_end=2000&preset=paper"
+SMALL = "x_axis=B&x_min=1&x_max=9&y_axis=A&y_min=0&y_max=2&resolution=5&sigma=8&r=15&t_end=500&preset=paper"
 SCREENSHOT_ENV = "PILOTWAVE_EXPLORE_SCREENSHOT"   # also write the screenshot there (docs)
 
 
@@ -47,11 +48,20 @@ def have_browser() -> bool:
 needs_browser = pytest.mark.skipif(not have_browser(), reason=f"needs playwright and {CHROMIUM}")
 
 
+def same_pilotwave_env() -> dict[str, str]:
+    """The environment for a subprocess that imports the pilotwave this test imports (and so
+    shares its compiled-kernel cache)."""
+    import pilotwave
+
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(Path(pilotwave.__file__).resolve().parents[1]),
+                                         env.get("PYTHONPATH", "")])
+    return env
+
+
 class Server:
     def __init__(self, *args: str) -> None:
-        env = dict(os.environ)
-        src = Path(__file__).resolve().parents[1] / "src"
-        env["PYTHONPATH"] = os.pathsep.join([str(src), env.get("PYTHONPATH", "")])
+        env = same_pilotwave_env()
         self.proc = subprocess.Popen([sys.executable, "-m", "pilotwave", "explore", *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                      env=env)
@@ -83,8 +93,15 @@ def browser(tmp_path):
             ctx.close()
 
 
+def inner(css: str) -> str:
+    """The selector of a text pane's content (``view.text`` wraps it in ``.pw-text``) or of
+    an element of that content."""
+    return css if css.startswith((".pw-class", ".pw-period", ".pw-map-class")) else \
+        f"{css} .pw-text"
+
+
 def text(page, css: str) -> str:
-    return page.locator(css).first.inner_text()
+    return page.locator(inner(css)).first.inner_text()
 
 
 def wait_text(page, css: str, pattern: str, timeout_s: float) -> str:
@@ -92,7 +109,7 @@ def wait_text(page, css: str, pattern: str, timeout_s: float) -> str:
     deadline = time.monotonic() + timeout_s
     last = ""
     while time.monotonic() < deadline:
-        loc = page.locator(css)
+        loc = page.locator(inner(css))
         if loc.count():
             last = loc.first.inner_text()
             if re.search(pattern, last):
@@ -107,11 +124,10 @@ def click_cell(page, x: float, y: float) -> None:
     box = page.evaluate("""() => {
         const doc = Bokeh.documents[0];
         const fig = doc.get_model_by_name('map');
-        const view = [...Bokeh.index.all_views()].find(v => v.model === fig)
-                     ?? Object.values(Bokeh.index).find(v => v.model === fig);
+        const view = Bokeh.index.find_one(fig);
         const r = view.canvas_view.el.getBoundingClientRect();
         const f = view.frame.bbox;
-        return {left: r.left + f.left, top: r.top + f.top, width: f.width, height: f.height,
+        return {left: r.left + f.x0, top: r.top + f.y0, width: f.x1 - f.x0, height: f.y1 - f.y0,
                 x0: fig.x_range.start, x1: fig.x_range.end, y0: fig.y_range.start,
                 y1: fig.y_range.end};
     }""")
@@ -191,9 +207,7 @@ def test_live_map_click_and_recompute(browser, tmp_path):
 @needs_browser
 def test_store_shows_its_classes(browser, tmp_path):
     store = tmp_path / "s.zarr"
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(Path(__file__).resolve().parents[1] / "src"),
-                                         env.get("PYTHONPATH", "")])
+    env = same_pilotwave_env()
     subprocess.run([sys.executable, "-m", "pilotwave", "sweep", "--vary", "B=1:9:4", "--vary",
                     "A=0.5:2:3", "--sigma", "8", "--r", "15", "--preset", "paper", "--store",
                     str(store), "--json"], check=True, capture_output=True, env=env, timeout=900)

@@ -14,7 +14,7 @@ from typing import Mapping
 import numpy as np
 import xarray as xr
 from bokeh.models import (BoxAnnotation, ColorBar, ColumnDataSource, CustomJSHover, HoverTool,
-                          Legend, LegendItem, LinearColorMapper)
+                          Legend, LegendItem, LinearColorMapper, Range1d)
 from bokeh.palettes import Viridis256
 from bokeh.plotting import figure
 
@@ -57,7 +57,8 @@ def map_figure() -> tuple[figure, ColumnDataSource, dict[str, LinearColorMapper]
     source and selected-cell source."""
     p = figure(frame_width=MAP_FRAME, frame_height=MAP_FRAME, tools=TOOLS + ",tap",
                min_border_left=MAP_BORDER, min_border_bottom=MAP_BORDER, min_border_right=20,
-               min_border_top=30, name="map", title="map", match_aspect=False)
+               min_border_top=30, name="map", title="map", x_range=Range1d(0, 1),
+               y_range=Range1d(0, 1))
     class_mapper = LinearColorMapper(palette=CLASS_PALETTE, low=-0.5, high=len(CLASS_PALETTE) - 0.5,
                                      nan_color=(0, 0, 0, 0))
     value_mapper = LinearColorMapper(palette=Viridis256, nan_color=(0, 0, 0, 0))

@@ -43,9 +43,13 @@ def warm_up() -> None:
     from ..analysis import RunConfig, evaluate_points
     from .jobs import GATE
 
-    with GATE.background():
+    from ..model import Params
+    from ..simulation import trajectory
+
+    with GATE.background():   # the map's kernel, then the one of a clicked cell's samples
         evaluate_points({"A": np.array([1.0]), "B": np.array([5.0]), "sigma": np.array([8.0]),
                          "r": np.array([15.0])}, RunConfig(t_end=1.0, dt_out=0.01))
+        trajectory(Params(8.0, 15.0, 1.0, 5.0), t_end=1.0, dt_out=0.01)
 
 
 def make_server(store: Path | None, host: str, port: int):

@@ -119,12 +119,12 @@ class ExploreView:
         self.counts = pn.pane.HTML("", css_classes=["pw-counts"], width=560)
         self.third = pn.widgets.IntSlider(name="third axis", start=0, end=1, value=0,
                                           visible=False, width=400, css_classes=["pw-third"])
-        self.third.param.watch(lambda e: self._show_store(), "value")
+        self.third.param.watch(lambda e: self._later(self._show_store), "value")
         self.store_path = pn.widgets.TextInput(name="save the map as a sweep store (on the server)",
                                                value="explore.zarr", width=300)
         self.save_store = pn.widgets.Button(name="save store", button_type="primary",
                                             css_classes=["pw-save-store"])
-        self.save_store.on_click(self._save_store)
+        self.save_store.on_click(lambda e: self._later(self._save_store))
         self.png = pn.widgets.FileDownload(callback=self._png, filename="explore.png",
                                            label="download PNG", button_type="default",
                                            css_classes=["pw-png"])
@@ -136,6 +136,8 @@ class ExploreView:
 
         self.summary = pn.pane.HTML("<i>click a cell of the map to see its orbit</i>",
                                     css_classes=["pw-orbit"], width=540)
+        self.cell = pn.pane.HTML("", css_classes=["pw-cell"], width=540)
+        self.sel_cell: tuple[int, int] | None = None
         self.x_fig, self.x_src, self.x_box = F.series_figure("x-t", "x")
         self.v_fig, self.v_src, self.v_box = F.series_figure("X-t", "X", self.x_fig.x_range)
         self.v_fig.xaxis.axis_label = "t"
@@ -143,9 +145,9 @@ class ExploreView:
         self.wave_fig, self.wave_src, self.wave_dot = F.wave_figure()
         self.wave_time = pn.widgets.IntSlider(name="wave field at sample", start=0, end=1,
                                               value=0, width=500, css_classes=["pw-wave-time"])
-        self.wave_time.param.watch(lambda e: self._draw_wave(), "value")
+        self.wave_time.param.watch(lambda e: self._later(self._draw_wave), "value")
         self.wave_box = pn.Column(pn.pane.Bokeh(self.wave_fig), self.wave_time, visible=False)
-        right = pn.Column(self.summary, pn.pane.Bokeh(self.x_fig), pn.pane.Bokeh(self.v_fig),
+        right = pn.Column(self.cell, self.summary, pn.pane.Bokeh(self.x_fig), pn.pane.Bokeh(self.v_fig),
                           pn.Row(*(pn.pane.Bokeh(p) for p, _ in self.phase)), self.wave_box)
         self.layout = pn.Row(self.controls, middle, right)
         self._sync_visibility()
@@ -157,7 +159,15 @@ class ExploreView:
     def form(self) -> dict[str, str]:
         return {k: str(w.value) for k, w in self.fields.items()}
 
+    def _later(self, fn) -> None:
+        """Run ``fn`` on the next tick of the event loop, holding the document lock: Panel
+        watchers may run without it, and the Bokeh models may only change with it."""
+        self.doc.add_next_tick_callback(fn)
+
     def _changed(self, name: str, event: Any) -> None:
+        self._later(partial(self._apply, name))
+
+    def _apply(self, name: str) -> None:
         self._sync_visibility()
         if name == "colour":
             self._redraw()
@@ -182,16 +192,18 @@ class ExploreView:
         what is wrong beside each bad field and compute nothing."""
         req, errors = parse_form(self.form())
         for name, pane in self.errors.items():
-            pane.object = html.escape(errors.get(name, ""))
+            pane.object = text(html.escape(errors.get(name, "")))
         if req is None:
             self.runner.cancel()
-            self.status.object = ("<b style='color:#b00020'>not computed</b>: fix the fields "
-                                  "marked in red")
+            self.status.object = text("<b style='color:#b00020'>not computed</b>: fix the "
+                                      "fields marked in red")
             return
         self.request = req
         spec = req.spec()
         job = self.runner.submit(spec)
-        self.status.object = f"map {job}: starting {spec.describe()}"
+        self.shown = None               # the old map is not this request's: blank until drawn
+        self.map_src.data = F.empty_image()
+        self.status.object = text(f"map {job}: starting {spec.describe()}")
         xc, yc = spec.axes[0].values, spec.axes[1].values
         xlim, ylim = F.cell_edges(xc), F.cell_edges(yc)
         self.map_fig.x_range.update(start=xlim[0], end=xlim[1])
@@ -202,7 +214,7 @@ class ExploreView:
             f"; {req.model}, IC {req.ic}, t_end {req.t_end:g}, preset {req.preset}"
         self.lines.data = F.overlay_lines(req.x.name, req.y.name, req.fixed, req.model, req.ic,
                                           xlim, ylim)
-        self.commands.object = self._commands_html()
+        self.commands.object = text(self._commands_html())
         if self.selected is not None:
             sel = {k: v for k, v in self.selected.items() if k in (req.x.name, req.y.name)}
             i = F.nearest(xc, sel.get(req.x.name, np.nan)) if len(sel) == 2 else None
@@ -254,9 +266,19 @@ class ExploreView:
         if data is None or data["job"] != self.runner.current() or self.stored is not None:
             return
         self.shown = data
-        self.status.object = data["status"]
-        self.counts.object = counts_text(data["raw_behavior"])
+        self.status.object = text(data["status"])
+        self.counts.object = text(counts_text(data["raw_behavior"]))
         self._redraw()
+        self._draw_cell()
+
+    def _draw_cell(self) -> None:
+        """The map's own class at the selected cell (not a coarse level's stand-in)."""
+        if self.sel_cell is None or self.shown is None:
+            self.cell.object = text("")
+            return
+        code = self.shown["raw_behavior"][self.sel_cell]
+        name = Behavior(int(code)).name if np.isfinite(code) else "not computed yet"
+        self.cell.object = text(f"map at the selected cell: <b class='pw-map-class'>{name}</b>")
 
     def _redraw(self) -> None:
         if self.shown is None:
@@ -285,7 +307,8 @@ class ExploreView:
         xc, yc = st.coords()
         if yc is None:
             yc = np.array([0.0])
-        self.shown = {"job": 0, "values": display_values(arrays), "xc": xc, "yc": yc}
+        self.shown = {"job": 0, "values": display_values(arrays), "xc": xc, "yc": yc,
+                      "raw_behavior": arrays["behavior"]}
         xlim, ylim = F.cell_edges(xc), F.cell_edges(yc)
         self.map_fig.x_range.update(start=xlim[0], end=xlim[1])
         self.map_fig.y_range.update(start=ylim[0], end=ylim[1])
@@ -303,14 +326,15 @@ class ExploreView:
                                               cfg.ic, xlim, ylim)
         done, total = st.progress()
         state = "complete" if done == total else f"<b>incomplete</b>: {done} of {total} chunks done"
-        self.status.object = f"store {html.escape(str(st.path))} ({state}), shown as stored"
-        self.counts.object = counts_text(arrays["behavior"])
+        self.status.object = text(f"store {html.escape(str(st.path))} ({state}), shown as stored")
+        self.counts.object = text(counts_text(arrays["behavior"]))
         self.save_store.disabled = True
-        self.commands.object = ("reproduce this store:<pre style='white-space:pre-wrap;"
-                                "font-size:11px'>pilotwave sweep "
-                                + html.escape(" ".join(f"--vary {a.describe()}" for a in st.spec.axes))
-                                + " ... (the store's spec attribute holds every setting)</pre>")
+        self.commands.object = text(
+            "reproduce this store:<pre style='white-space:pre-wrap;font-size:11px'>pilotwave "
+            "sweep " + html.escape(" ".join(f"--vary {a.describe()}" for a in st.spec.axes))
+            + " ... (the store's spec attribute holds every setting)</pre>")
         self._redraw()
+        self._draw_cell()
 
     # -- clicking ---------------------------------------------------------------------------
     def _tap(self, event: Tap) -> None:
@@ -338,14 +362,17 @@ class ExploreView:
             point[self.request.y.name] = float(yc[j])
             config = spec.config
         self.selected = point
+        self.sel_cell = (i, j)
+        self._draw_cell()
         wx = (F.cell_edges(xc)[1] - F.cell_edges(xc)[0]) / len(xc)
         wy = (F.cell_edges(yc)[1] - F.cell_edges(yc)[0]) / len(yc)
         self.sel_src.data = {"x": [float(xc[i])], "y": [float(yc[j])], "w": [wx], "h": [wy]}
         self._orbit_count += 1
         n = self._orbit_count
-        self.summary.object = f"<i>computing the orbit at {html.escape(_point_text(point))} ...</i>"
-        self.commands.object = self._commands_html() if self.stored is None else self.commands.object
-        cell = (i, j)
+        self.summary.object = text(f"<i>computing the orbit at "
+                                   f"{html.escape(_point_text(point))} ...</i>")
+        if self.stored is None:
+            self.commands.object = text(self._commands_html())
 
         def work() -> None:
             try:
@@ -354,29 +381,24 @@ class ExploreView:
                 orbit = str(exc)
             except Exception as exc:  # noqa: BLE001 - shown on the page, the server lives
                 orbit = f"{type(exc).__name__}: {exc}"
-            self.doc.add_next_tick_callback(partial(self._draw_orbit, n, orbit, cell))
+            self.doc.add_next_tick_callback(partial(self._draw_orbit, n, orbit))
 
         threading.Thread(target=work, name=f"pilotwave-orbit-{n}", daemon=True).start()
 
-    def _draw_orbit(self, n: int, orbit: Orbit | str, cell: tuple[int, int]) -> None:
+    def _draw_orbit(self, n: int, orbit: Orbit | str) -> None:
         if n != self._orbit_count:
             return
         if isinstance(orbit, str):
-            self.summary.object = f"<b style='color:#b00020'>no orbit</b>: {html.escape(orbit)}"
+            self.summary.object = text(f"<b style='color:#b00020'>no orbit</b>: {html.escape(orbit)}")
             return
         self.orbit = orbit
         f = orbit.features
-        map_class = ""
-        if self.shown is not None:
-            code = self.shown["values"]["behavior"][cell]
-            if np.isfinite(code):
-                map_class = f" (map cell: <span class='pw-map-class'>{Behavior(int(code)).name}</span>)"
         period = (f"period T = <span class='pw-period'>{f['period']:.4g}</span>, "
                   f"{f['wavelengths_per_period']:+.0f} wavelengths per period"
                   if np.isfinite(f["period"]) else "no period")
         lyap = f"{f['lyapunov']:.4g}" if np.isfinite(f["lyapunov"]) else "not computed"
-        self.summary.object = (
-            f"<b class='pw-class'>{orbit.behavior}</b>{map_class} at "
+        self.summary.object = text(
+            f"orbit: <b class='pw-class'>{orbit.behavior}</b> at "
             f"{html.escape(_point_text(orbit.point))}<br>{period}; Lyapunov exponent {lyap}; "
             f"|&lt;X&gt;| = {abs(f['sample_mean_velocity_run']):.4g}<ul style='margin:2px'>"
             + "".join(f"<li>{html.escape(r)}</li>" for r in orbit.reasons)
@@ -476,7 +498,7 @@ class ExploreView:
             return
         spec = self.request.spec()
         path = self.store_path.value.strip()
-        self.save_msg.object = f"writing {html.escape(path)} (the sweep engine, resumable) ..."
+        self.save_msg.object = text(f"writing {html.escape(path)} (the sweep engine, resumable) ...")
 
         def work() -> None:
             from ..cli.inputs import check_store_path
@@ -493,7 +515,7 @@ class ExploreView:
                 msg = f"<b style='color:#b00020'>not saved</b>: {html.escape(str(exc))}"
             except Exception as exc:  # noqa: BLE001 - shown on the page, the server lives
                 msg = f"<b style='color:#b00020'>not saved</b>: {html.escape(repr(exc))}"
-            self.doc.add_next_tick_callback(partial(setattr, self.save_msg, "object", msg))
+            self.doc.add_next_tick_callback(partial(setattr, self.save_msg, "object", text(msg)))
 
         threading.Thread(target=work, name="pilotwave-save", daemon=True).start()
 
@@ -502,6 +524,12 @@ def _thin(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     from ..plot.trajectory import decimate
 
     return decimate(a, b, max_points=3000)
+
+
+def text(content: str) -> str:
+    """A text pane's HTML, inside an element the browser test (and CSS) can find through
+    Panel's shadow DOM."""
+    return f"<div class='pw-text'>{content}</div>"
 
 
 def _point_text(point: dict[str, float]) -> str:
