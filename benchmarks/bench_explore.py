@@ -60,6 +60,14 @@ def start_server() -> tuple[subprocess.Popen, str, float, float]:
     return proc, url, t_url, time.perf_counter() - t0
 
 
+def B_cell(B: float, n: int = 64) -> str:
+    """The B of the cell containing B, as the orbit panel prints it (``:g``)."""
+    import numpy as np
+
+    c = np.linspace(0.05, 10.0, n)
+    return re.escape(f"{c[np.argmin(np.abs(c - B))]:g}")
+
+
 def engine_map(n: int) -> tuple[float, float]:
     """(first coarse pass s, total s) of the app's MapJob alone."""
     from pilotwave.explore.jobs import MapJob
@@ -71,11 +79,40 @@ def engine_map(n: int) -> tuple[float, float]:
     return snap.first_pass_s, snap.elapsed_s
 
 
+def engine_ratio(n: int, repeat: int = 2) -> list[tuple[float, float, float]]:
+    """Back to back, alternating: (MapJob total, its first pass, ``evaluate_points`` on the
+    whole grid in one call) seconds. The ratio is the app's cost of computing coarse to fine in
+    ~0.25 s chunks, whatever the machine's load."""
+    from pilotwave.analysis import evaluate_points
+    from pilotwave.explore.request import DEFAULTS, parse_form
+
+    spec = parse_form(dict(DEFAULTS, resolution=str(n)))[0].spec()
+    pts = spec.points((slice(None), slice(None)))
+    out = []
+    for _ in range(repeat):
+        first, total = engine_map(n)
+        t0 = time.perf_counter()
+        evaluate_points(pts, spec.config)
+        out.append((total, first, time.perf_counter() - t0))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--grid", type=int, default=64)
     ap.add_argument("--clicks", type=int, default=5)
+    ap.add_argument("--screenshot", help="after the clicks, click (A, B) = (1, 5) and save the "
+                                         "page here (docs/img/explore.png)")
+    ap.add_argument("--engine-only", action="store_true",
+                    help="only the back-to-back MapJob / evaluate_points comparison")
     args = ap.parse_args()
+    if args.engine_only:
+        print(uptime())
+        for total, first, whole in engine_ratio(args.grid):
+            print(f"MapJob {total:.2f} s (first pass {first:.2f} s), evaluate_points in one call "
+                  f"{whole:.2f} s, ratio {total / whole:.3f}")
+        print(uptime())
+        return
     from playwright.sync_api import sync_playwright
     from test_explore_browser import CHROMIUM, CHROMIUM_ARGS, click_cell, wait_text
 
@@ -99,11 +136,20 @@ def main() -> None:
                          "", ""))
             t0 = time.perf_counter()
             page.goto(url + f"?resolution={args.grid}&" + GRID, wait_until="domcontentloaded")
+            wait_text(page, ".pw-status", r"first pass", 600)
+            t1 = time.perf_counter()
+            click_cell(page, 5.0, 1.0)      # while the map is still being refined
+            busy = wait_text(page, ".pw-orbit", r"(?s)orbit:.*computed in", 120)
+            t_busy = time.perf_counter() - t1
+            still = "computing" in wait_text(page, ".pw-status", r"map", 5)
             status = wait_text(page, ".pw-status", r"map \d+ done", 600)
             shown = time.perf_counter() - t0
             m = re.search(r"in ([\d.]+) s, first pass ([\d.]+) s", status)
             rows.append((f"{args.grid} x {args.grid} map, page load to 'done' in the browser",
                          f"{shown:.2f} s", "<= 10 s", f"server: {m.group(1)} s" if m else status))
+            rows.append(("click while the map is computing: click to drawn orbit", f"{t_busy:.2f} s",
+                         "page responsive", "map still computing after it: " + str(still)
+                         + ", server " + re.search(r"computed in ([\d.]+) s", busy).group(1) + " s"))
             rows.append(("first coarse pass (16 x 16), server status", f"{m.group(2)} s" if m else "?",
                          "<= 1 s", ""))
             times = []
@@ -112,11 +158,22 @@ def main() -> None:
                 A = 0.2 + 1.6 * k / max(1, args.clicks - 1)
                 t0 = time.perf_counter()
                 click_cell(page, B, A)
-                summary = wait_text(page, ".pw-orbit", r"computed in", 60)
+                try:
+                    summary = wait_text(page, ".pw-orbit",
+                                        rf"(?s)B = {B_cell(B, args.grid)}\b.*computed in", 60)
+                except AssertionError:
+                    print(f"click {k}: A={A:.3f} B={B:.3f}: no orbit in 60 s")
+                    continue
                 times.append(time.perf_counter() - t0)
                 srv = re.search(r"computed in ([\d.]+) s", summary).group(1)
                 print(f"click {k}: A={A:.3f} B={B:.3f}: {times[-1]:.3f} s (server {srv} s)")
                 page.wait_for_timeout(300)
+            if args.screenshot:
+                click_cell(page, 5.0, 1.0)
+                wait_text(page, ".pw-orbit", r"computing", 60)
+                wait_text(page, ".pw-orbit", r"(?s)orbit:.*computed in", 60)
+                page.wait_for_timeout(1000)
+                page.screenshot(path=args.screenshot, full_page=True)
             rows.append((f"click to drawn trajectory ({args.clicks} cells, t_end 2000)",
                          f"median {sorted(times)[len(times) // 2]:.3f} s, max {max(times):.3f} s",
                          "<= 0.5 s", ""))

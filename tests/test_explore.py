@@ -263,3 +263,19 @@ def test_not_a_store_is_the_cli_one_line_error(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "store" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_png_dataset_draws_as_a_paper_map():
+    """The page's map (NaN where not computed) drawn by pilotwave.plot, classes unchanged."""
+    from pilotwave.explore.export import map_dataset
+    from pilotwave.plot import behavior_map
+    from pilotwave.plot.maps import behavior_codes
+
+    beh = np.array([[0.0, 1.0, np.nan], [2.0, 3.0, 1.0]])
+    vals = {"behavior": beh, "speed": np.abs(beh), "lyapunov": beh * 0, "period": beh}
+    ds = map_dataset("B", "A", np.array([1.0, 2.0]), np.array([0.0, 0.5, 1.0]), vals,
+                     {"sigma": 8.0, "r": 15.0, "model": "full", "initial_condition": "stationary"})
+    codes = behavior_codes(ds["behavior"])
+    assert codes.mask.tolist() == np.isnan(beh).tolist()
+    fig = behavior_map(ds)
+    assert fig.axes[0].get_xlabel() == "$B$" and "sigma" in fig.axes[0].get_title()

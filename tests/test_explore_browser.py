@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shlex
 import shutil
 import signal
 import subprocess
@@ -192,6 +193,33 @@ def test_live_map_click_and_recompute(browser, tmp_path):
         x_max.fill("9")
         x_max.press("Enter")
         wait_text(page, ".pw-status", r"map \d+ done", STEP_S)
+
+        # leave with something: a store through the sweep engine, identical to the store of
+        # the `pilotwave sweep` command the page shows; the figure as a PNG
+        saved = tmp_path / "page.zarr"
+        path = page.locator(".pw-store-path input")
+        path.fill(str(saved))
+        path.press("Enter")
+        page.locator(".pw-save-store button").click()
+        wait_text(page, ".pw-save-msg", r"saved", STEP_S)
+        command = text(page, ".pw-commands").splitlines()[1]
+        assert command.startswith("pilotwave sweep ")
+        cli = tmp_path / "cli.zarr"
+        args = shlex.split(command)[2:]
+        args[args.index("--store") + 1] = str(cli)
+        subprocess.run([sys.executable, "-m", "pilotwave", "sweep", *args], check=True,
+                       capture_output=True, env=same_pilotwave_env(), timeout=STEP_S)
+        from pilotwave.sweep import open_store
+
+        a, b = open_store(saved), open_store(cli)
+        assert a.attrs["spec"] == b.attrs["spec"]
+        for name in a.data_vars:
+            np.testing.assert_array_equal(a[name].values, b[name].values)
+        with page.expect_download(timeout=STEP_S * 1000) as dl:
+            page.locator(".pw-png button").click()
+        png = tmp_path / "map.png"
+        dl.value.save_as(str(png))
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
         shot = tmp_path / "explore.png"
         page.screenshot(path=str(shot), full_page=True)

@@ -74,19 +74,18 @@ def map_figure() -> tuple[figure, ColumnDataSource, dict[str, LinearColorMapper]
     bar = ColorBar(color_mapper=value_mapper, visible=False, width=12)
     p.add_layout(bar, "right")
     lines = ColumnDataSource(data={"xs": [], "ys": [], "label": []})
-    p.multi_line("xs", "ys", source=lines, color="black", line_width=1.6, legend_field="label")
-    p.legend.location = "top_right"
-    p.legend.background_fill_alpha = 0.7
+    overlay = p.multi_line("xs", "ys", source=lines, color="black", line_width=1.6)
     sel = ColumnDataSource(data={"x": [], "y": [], "w": [], "h": []})
     p.rect("x", "y", "w", "h", source=sel, fill_alpha=0, line_color="white", line_width=2.5)
     p.rect("x", "y", "w", "h", source=sel, fill_alpha=0, line_color="black", line_width=1)
-    legend_classes(p)
+    legend_classes(p, overlay)
     return p, src, {"behavior": class_mapper, "value": value_mapper}, bar, lines, sel
 
 
-def legend_classes(p: figure) -> None:
-    """A legend of the paper's four classes (and diverged) beside the map."""
-    items = []
+def legend_classes(p: figure, overlay) -> None:
+    """A legend of the paper's four classes (and diverged) and the overlay lines, below the
+    map (inside the frame it would take the clicks meant for the cells under it)."""
+    items = [LegendItem(label={"field": "label"}, renderers=[overlay])]
     for b in Behavior:
         r = p.scatter([math.nan], [math.nan], marker="square", size=12, color=COLORS[b])
         items.append(LegendItem(label=b.name.replace("_", "-"), renderers=[r]))

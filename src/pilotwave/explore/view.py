@@ -121,7 +121,8 @@ class ExploreView:
                                           visible=False, width=400, css_classes=["pw-third"])
         self.third.param.watch(lambda e: self._later(self._show_store), "value")
         self.store_path = pn.widgets.TextInput(name="save the map as a sweep store (on the server)",
-                                               value="explore.zarr", width=300)
+                                               value="explore.zarr", width=300,
+                                               css_classes=["pw-store-path"])
         self.save_store = pn.widgets.Button(name="save store", button_type="primary",
                                             css_classes=["pw-save-store"])
         self.save_store.on_click(lambda e: self._later(self._save_store))
