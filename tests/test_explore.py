@@ -279,3 +279,35 @@ def test_png_dataset_draws_as_a_paper_map():
     assert codes.mask.tolist() == np.isnan(beh).tolist()
     fig = behavior_map(ds)
     assert fig.axes[0].get_xlabel() == "$B$" and "sigma" in fig.axes[0].get_title()
+
+
+def test_loopback_hosts_and_urls():
+    from pilotwave.explore.server import free_port, is_loopback, url_of
+
+    assert is_loopback("127.0.0.1") and is_loopback("::1") and is_loopback("localhost")
+    assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.4")
+    assert url_of("::1", 5006) == "http://[::1]:5006/"
+    assert 0 < free_port("127.0.0.1") < 65536
+
+
+def test_bad_port_is_a_one_line_error():
+    r = subprocess.run([sys.executable, "-m", "pilotwave", "explore", "--port", "70000"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.startswith("pilotwave: error: port")
+
+
+def test_overlays_follow_the_closed_forms():
+    """r = r_c (eq. 5) on an (A, B) map is the hyperbola AB = (r - 1)(sigma + 1)/sigma; on an
+    X0 map the free walker's X0 = +-sqrt(r - 1)."""
+    from pilotwave.explore.figures import overlay_lines
+
+    out = overlay_lines("B", "A", {"sigma": 8.0, "r": 15.0}, "full", "stationary",
+                        (0.05, 10.0), (0.0, 2.0))
+    assert out["label"] == ["r = r_c"]
+    B, A = np.array(out["xs"][0]), np.array(out["ys"][0])
+    np.testing.assert_allclose(A * B, 14.0 * 9.0 / 8.0, rtol=1e-12)
+    assert overlay_lines("B", "A", {"sigma": 8.0, "r": 15.0}, "full", "walker",
+                         (0.05, 10.0), (0.0, 2.0))["xs"] == []      # not at rest: no r_c
+    out = overlay_lines("x0", "X0", {"sigma": 8.0, "r": 10.0, "A": 1.0, "B": 5.0}, "full",
+                        "custom", (0.0, 1.0), (-5.0, 5.0))
+    assert sorted(ys[0] for ys in out["ys"]) == [-3.0, 3.0]
