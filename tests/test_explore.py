@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 
+from pilotwave.analysis import Behavior
 from pilotwave.explore import refine
 from pilotwave.explore.jobs import (MIN_CHUNK, CancelToken, KernelGate, MapJob, MapRunner,
                                     next_chunk_size)
@@ -95,8 +96,9 @@ def test_chunk_size_follows_the_rate():
 # -- jobs with a stand-in kernel ------------------------------------------------------------
 
 def fake_evaluate(points, config, kernel="auto", delay=0.0):
-    time.sleep(delay)
+    """A stand-in kernel taking ``delay`` seconds per point."""
     n = len(points["A"])
+    time.sleep(delay * n)
     beh = (points["A"] > 1.0).astype(float) + (points["B"] > 5.0)
     out = {k: np.zeros(n) for k in ("flags", "mean_velocity", "lyapunov", "period",
                                     "maxima_per_period", "wavelengths_per_period", "status")}
@@ -131,18 +133,22 @@ def test_cancel_stops_within_a_chunk_and_the_next_job_runs():
     published = []
     lock = threading.Lock()
 
+    errors = []
+
     def publish(s):
         with lock:
             published.append((s.job, s.n_done, s.cancelled, s.finished))
+            errors.append(s.error)
 
-    runner = MapRunner(publish, evaluate=lambda p, c, kernel: fake_evaluate(p, c, delay=0.02))
+    # 1 ms per point: the 4,096 cells take ~4 s, chunks settle at ~250 points
+    runner = MapRunner(publish, evaluate=lambda p, c, kernel: fake_evaluate(p, c, delay=1e-3))
     runner.submit(spec)
-    time.sleep(0.15)
+    time.sleep(0.5)
     runner.submit(small_spec(8))
     assert runner.wait(30)
     first = [p for p in published if p[0] == 1]
     second = [p for p in published if p[0] == 2]
-    assert first[-1][2] and first[-1][1] < spec.size          # cancelled, not finished
+    assert first[-1][2] and first[-1][1] < spec.size, (first[-3:], errors)   # cancelled
     assert second[-1][3] and second[-1][1] == 64              # the new map completed
     # nothing of job 1 was published after job 2 started
     assert published.index(second[0]) > published.index(first[-1])
@@ -311,3 +317,33 @@ def test_overlays_follow_the_closed_forms():
     out = overlay_lines("x0", "X0", {"sigma": 8.0, "r": 10.0, "A": 1.0, "B": 5.0}, "full",
                         "custom", (0.0, 1.0), (-5.0, 5.0))
     assert sorted(ys[0] for ys in out["ys"]) == [-3.0, 3.0]
+
+
+def test_a_stores_commands_reproduce_it(tmp_path):
+    """The page's `pilotwave sweep` command of a store (built from its spec, options that
+    differ from the defaults included) writes the same sweep; its `classify` command of a
+    cell gives the stored class."""
+    import json
+
+    from pilotwave.explore.command import classify_command, sweep_command
+    from pilotwave.explore.stored import StoredMap
+
+    def cli(args):
+        r = subprocess.run([sys.executable, "-m", "pilotwave", *args], capture_output=True,
+                           text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+
+    first = tmp_path / "a.zarr"
+    cli(["sweep", "--vary", "B=1:9:2", "--vary", "A=0.5:1.5:2", "--sigma", "8", "--r", "15",
+         "--t-end", "40", "--dt-out", "0.05", "--window", "0.25", "--preset", "paper",
+         "--rtol", "1e-4", "--no-lyapunov", "--store", str(first), "--json"])
+    st = StoredMap.open(first)
+    again = tmp_path / "b.zarr"
+    command = sweep_command(st.spec, str(again))
+    assert "--no-lyapunov" in command and "--rtol 0.0001" in command
+    cli(shlex.split(command)[1:] + ["--json"])
+    assert StoredMap.open(again).ds.attrs["spec"] == st.ds.attrs["spec"]
+    point = st.point(1, 0)
+    out = json.loads(cli(shlex.split(classify_command(st.spec.config, point))[1:]))
+    assert out["behavior"] == Behavior(int(st.slice(0)["behavior"][1, 0])).name

@@ -10,7 +10,6 @@ accepts, and a ``MapRequest`` *is* a sweep (``spec()``, ``sweep_command()``).
 from __future__ import annotations
 
 import math
-import shlex
 from dataclasses import dataclass, field
 from typing import Mapping
 
@@ -67,30 +66,17 @@ class MapRequest:
         return make_spec([self.x.vary(), self.y.vary()], model=self.model, ic=self.ic,
                          t_end=self.t_end, preset=self.preset, **dict(self.fixed))
 
-    def _options(self) -> list[str]:
-        args: list[str] = []
-        model, _, extra = self.model.partition("[")
-        args += ["--model", model]
-        if extra:
-            for item in extra.rstrip("]").split(","):
-                k, _, v = item.partition("=")
-                args += [f"--{k}", v]
-        for k in ("sigma", "r", "A", "B", "x0", "X0"):
-            if k in self.fixed:
-                args += [f"--{k}", repr(float(self.fixed[k]))]
-        args += ["--ic", self.ic, "--t-end", repr(float(self.t_end)), "--preset", self.preset]
-        return args
-
     def sweep_command(self, store: str = "explore.zarr") -> str:
         """The `pilotwave sweep` command that computes this map into ``store``."""
-        args = ["pilotwave", "sweep", "--vary", self.x.vary(), "--vary", self.y.vary()]
-        return shlex.join(args + self._options() + ["--store", store])
+        from .command import sweep_command
+
+        return sweep_command(self.spec(), store)
 
     def classify_command(self, point: Mapping[str, float]) -> str:
         """The `pilotwave classify` command of one cell (``point``: the two axis values)."""
-        fixed = dict(self.fixed) | {k: float(v) for k, v in point.items()}
-        one = MapRequest(self.model, self.ic, self.x, self.y, fixed, self.t_end, self.preset)
-        return shlex.join(["pilotwave", "classify"] + one._options() + ["--json"])
+        from .command import classify_command
+
+        return classify_command(self.spec().config, dict(self.fixed) | dict(point))
 
 
 def _number(form: Mapping[str, str], name: str, errors: dict[str, str]) -> float | None:

@@ -224,12 +224,18 @@ class ExploreView:
                 self._select(i, j)
 
     def _commands_html(self) -> str:
-        if self.request is None:
+        """The `pilotwave sweep` command of the map and `classify` of the selected cell."""
+        from .command import classify_command, sweep_command
+
+        if self.stored is not None:
+            spec, store = self.stored.spec, str(self.stored.path)
+        elif self.request is not None:
+            spec, store = self.request.spec(), "explore.zarr"
+        else:
             return ""
-        lines = [self.request.sweep_command()]
-        if self.selected is not None and self.stored is None:
-            lines.append(self.request.classify_command(
-                {k: self.selected[k] for k in (self.request.x.name, self.request.y.name)}))
+        lines = [sweep_command(spec, store)]
+        if self.selected is not None:
+            lines.append(classify_command(spec.config, self.selected))
         return ("reproduce this view:<pre style='white-space:pre-wrap;font-size:11px'>"
                 + "\n".join(html.escape(s) for s in lines) + "</pre>")
 
@@ -330,10 +336,7 @@ class ExploreView:
         self.status.object = text(f"store {html.escape(str(st.path))} ({state}), shown as stored")
         self.counts.object = text(counts_text(arrays["behavior"]))
         self.save_store.disabled = True
-        self.commands.object = text(
-            "reproduce this store:<pre style='white-space:pre-wrap;font-size:11px'>pilotwave "
-            "sweep " + html.escape(" ".join(f"--vary {a.describe()}" for a in st.spec.axes))
-            + " ... (the store's spec attribute holds every setting)</pre>")
+        self.commands.object = text(self._commands_html())
         self._redraw()
         self._draw_cell()
 
@@ -372,8 +375,7 @@ class ExploreView:
         n = self._orbit_count
         self.summary.object = text(f"<i>computing the orbit at "
                                    f"{html.escape(_point_text(point))} ...</i>")
-        if self.stored is None:
-            self.commands.object = text(self._commands_html())
+        self.commands.object = text(self._commands_html())
 
         def work() -> None:
             try:
