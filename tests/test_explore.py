@@ -347,3 +347,11 @@ def test_a_stores_commands_reproduce_it(tmp_path):
     point = st.point(1, 0)
     out = json.loads(cli(shlex.split(classify_command(st.spec.config, point))[1:]))
     assert out["behavior"] == Behavior(int(st.slice(0)["behavior"][1, 0])).name
+
+
+def test_missing_panel_is_a_one_line_error():
+    code = ("import sys; sys.modules['panel'] = None\n"
+            "from pilotwave.cli import main; main(['explore'])")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr == "pilotwave: error: explore needs Panel: pip install \"pilotwave[explore]\"\n"
