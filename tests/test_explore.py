@@ -40,6 +40,12 @@ def test_bad_field_is_named_and_nothing_is_requested(field, value, where):
     assert errors[where]
 
 
+@pytest.mark.parametrize("modes", ["0", "257", "x"])
+def test_bad_multimode_modes(modes):
+    req, errors = parse_form(dict(SMALL, model="multimode", modes=modes))
+    assert req is None and set(errors) == {"modes"}
+
+
 def test_a_swept_quantity_needs_no_fixed_value():
     req, errors = parse_form(dict(SMALL, A="", B="nan"))     # both on the axes: ignored
     assert errors == {} and "A" not in req.fixed and "B" not in req.fixed

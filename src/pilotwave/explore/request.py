@@ -25,6 +25,7 @@ PRESETS = ("paper", "default", "reference")
 COLOURS = ("behavior", "speed", "lyapunov", "period")
 MAX_RESOLUTION = 256                               # points per axis (256 x 256 = 65,536 cells)
 MAX_T_END = 1e5                                    # a page request, not a batch run
+MAX_MODES = 256                                    # multimode: 2M + 2 state variables
 
 # the page's starting point: Fig. 3(d)'s (sigma, r) = (8, 15) on an (A, B) map, ode45 settings
 DEFAULTS: dict[str, str] = {
@@ -161,8 +162,8 @@ def _model_options(form: Mapping[str, str], model: str, errors: dict[str, str]) 
         items.append(f"wave={wave}")
     modes = str(form.get("modes", "")).strip()
     if modes:
-        if not modes.isdigit() or int(modes) < 1:
-            errors["modes"] = "must be a whole number >= 1"
+        if not modes.isdigit() or not 1 <= int(modes) <= MAX_MODES:
+            errors["modes"] = f"must be a whole number from 1 to {MAX_MODES}"
         items.append(f"modes={modes}")
     if str(form.get("decay", "")).strip():
         d = _number(form, "decay", errors)
