@@ -11,7 +11,6 @@ test runs t_end = 500 (a margin) on a 5 x 5 map.
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import shlex
