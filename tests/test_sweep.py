@@ -309,7 +309,7 @@ def test_store_attributes_and_layout_complete(reference):
     assert tuple(ds.behavior.dims) == ("A", "B") and ds.sizes["maximum"] == 16
     assert ds.A.dtype == np.float64 and np.array_equal(ds.A.values, np.linspace(0.5, 2, 6))
     assert np.array_equal(ds.B.values, np.linspace(1, 3, 4))
-    assert set(ds.data_vars) == set(OUTPUTS) | {"maxima_X", "displacement", "chunk_done"}
+    assert set(ds.data_vars) == set(OUTPUTS) | {"maxima_X", "displacement", "chunk_done", "chunk_digest"}
     assert ds.maxima_X.dims == ("A", "B", "maximum") and ds.chunk_done.dims == ("chunk",)
     assert ds.displacement.dims == ("A", "B", "checkpoint") and ds.sizes["checkpoint"] == 12
     assert ds.displacement.attrs["checkpoint_times"][-1] == at["t_end"]

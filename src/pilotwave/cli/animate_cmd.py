@@ -27,11 +27,13 @@ def animate(
     from ..errors import ParameterError
     from ..model import get_model
     from ..plot.animate import animate as run
+    from ..plot.animate import check_frames
     from ..simulation import as_ic, simulate
 
     if get_model(model).name != "full":
         raise ParameterError("model", model, "animate draws the wave field h(x, t), which only the "
                              "full model's state (x, X, Y, Z) determines")
+    check_frames(frames, fps)
     params = o.params_from(sigma, r, A, B)
     ds = simulate(params, as_ic(ic, x0, X0, perturbation), t_end=t_end, dt_out=min(0.05, t_end / 10),
                   preset=preset)

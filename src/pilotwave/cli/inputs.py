@@ -13,10 +13,23 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def check_figure_path(option: str, path: Path) -> Path:
-    """``path`` if it names a figure file matplotlib writes, else the named error."""
+    """``path`` if it names a figure file matplotlib writes outside any Zarr store, else the
+    named error (a file written inside a store would make it a store of unknown contents)."""
     if path.suffix not in FIGURE_SUFFIXES:
         raise ParameterError(option, str(path), f"must end in one of {', '.join(FIGURE_SUFFIXES)}")
+    store = enclosing_store(path)
+    if store is not None:
+        raise ParameterError(option, str(path), f"is inside the Zarr store {store}; write the "
+                             "figure outside it")
     return path
+
+
+def enclosing_store(path: Path) -> Path | None:
+    """The Zarr store (a directory holding ``zarr.json``) that ``path`` would be written in."""
+    for parent in Path(path).absolute().parents:
+        if (parent / "zarr.json").is_file():
+            return parent
+    return None
 
 
 SAMPLE_SUFFIXES = (".nc", ".csv", ".zarr")
@@ -26,23 +39,55 @@ NOT_A_STORE_SUFFIXES = (".nc", ".nc4", ".netcdf", ".h5", ".hdf5", ".csv", ".json
 
 
 def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
-    """``path`` if trajectory samples may be written there: a known suffix, and nothing there
-    yet unless ``overwrite`` (which still never replaces a sweep store or a plain directory)."""
+    """``path`` if trajectory samples may be written there: a known suffix, outside any Zarr
+    store, and nothing there yet unless ``overwrite``, which replaces only samples written by
+    pilotwave (their attributes say so) or an empty directory: never a sweep store, another
+    Zarr store, a directory of other files or a file pilotwave did not write."""
     if path.suffix not in SAMPLE_SUFFIXES:
         raise ParameterError(option, str(path), f"must end in one of {', '.join(SAMPLE_SUFFIXES)}")
-    from ..sweep.store import is_sweep_store
+    from ..sweep.store import is_sweep_store, store_kind
 
-    if not path.exists() and not path.is_symlink():
+    store = enclosing_store(path)
+    if store is not None:
+        raise ParameterError(option, str(path), f"is inside the Zarr store {store}; write the "
+                             "samples outside it")
+    kind = store_kind(path)
+    if kind == "absent":
         return path
     if is_sweep_store(path):
         raise ParameterError(option, str(path), "is a sweep store: never replaced by samples "
                              "(choose another path)")
-    if path.is_dir() and not (path / "zarr.json").is_file():
-        raise ParameterError(option, str(path), "is a directory that is not a Zarr store: "
-                             "not replaced")
+    if kind == "empty":
+        return path
+    if not is_pilotwave_samples(path):
+        what = ("a Zarr store not written by pilotwave simulate" if kind == "zarr" else
+                "a directory that is not a Zarr store" if path.is_dir() else
+                "a file not written by pilotwave simulate")
+        raise ParameterError(option, str(path), f"is {what}: never replaced (choose another "
+                             "path)")
     if not overwrite:
         raise ParameterError(option, str(path), "exists (pass --overwrite to replace it)")
     return path
+
+
+def is_pilotwave_samples(path: Path) -> bool:
+    """True for trajectory samples that ``simulate --out`` wrote: a Zarr group or NetCDF file
+    with a ``pilotwave_version`` attribute and no other files, or a CSV file of its columns."""
+    from ..sweep.store import group_attrs
+
+    try:
+        if path.is_dir():
+            return ("pilotwave_version" in group_attrs(path)
+                    and all(p.is_dir() or p.name == "zarr.json" for p in path.iterdir()))
+        if path.suffix == ".csv":
+            with open(path) as f:
+                return f.readline().startswith("time,x,")
+        if path.suffix == ".nc":
+            with xr.open_dataset(path, engine="h5netcdf") as ds:
+                return "pilotwave_version" in ds.attrs
+    except Exception:  # noqa: BLE001 - unreadable: not ours
+        return False
+    return False
 
 
 def check_store_path(path: Path) -> Path:

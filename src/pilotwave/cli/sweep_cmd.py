@@ -32,7 +32,9 @@ def sweep(
     lyapunov: o.Lyapunov = True, early_exit: o.EarlyExit = False,
     chunk_size: Annotated[Optional[int], typer.Option("--chunk-size", help="Points per chunk (default 1024; a resumed store keeps its own).")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="local:N (a LocalCluster of N processes) or a dask address tcp://HOST:PORT; default: this machine's cores.")] = None,
-    overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a store that holds another sweep.")] = False,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a pilotwave store that holds another sweep (never anything else).")] = False,
+    wait: Annotated[bool, typer.Option("--wait", help="If another process is writing the store, wait for it instead of refusing.")] = False,
+    max_points: Annotated[Optional[int], typer.Option("--max-points", help="Allow a grid of up to this many points (default limit 10^8).")] = None,
     as_json: o.Json = False,
 ) -> None:
     """Classify every point of a grid over 1 to 3 of (A, B, sigma, r, x0, X0, seed, strength).
@@ -56,7 +58,8 @@ def sweep(
                      early_exit=early_exit)
     try:
         report = run_sweep_report(spec, store, chunk_size=chunk_size, scheduler=scheduler,
-                                  progress=not as_json, overwrite=overwrite)
+                                  progress=not as_json, overwrite=overwrite, wait=wait,
+                                  max_points=max_points)
     except SweepInterrupted as exc:
         sys.stderr.write(f"pilotwave: interrupted with {exc.chunks_done} of {exc.n_chunks} chunks "
                          f"in {store}; rerun the same command to resume\n")

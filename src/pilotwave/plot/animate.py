@@ -36,6 +36,21 @@ def frame_times(ds: xr.Dataset, frames: int, t_range: tuple[float, float] | None
     return np.clip(np.searchsorted(t, want), 0, t.size - 1)
 
 
+MAX_FRAMES = 10_000   # 10,000 frames of 7 x 3.6 in at 100 dpi: minutes to draw, ~100 MB of GIF
+MAX_FPS = 120
+
+
+def check_frames(frames: object, fps: object) -> tuple[int, int]:
+    """``frames`` in [2, MAX_FRAMES] and ``fps`` in (0, MAX_FPS], as ints (checked before the
+    trajectory is integrated)."""
+    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) \
+            or not 2 <= frames <= MAX_FRAMES:
+        raise ParameterError("frames", frames, f"must be an integer from 2 to {MAX_FRAMES}")
+    if isinstance(fps, bool):
+        raise ParameterError("fps", fps, f"must be a number in (0, {MAX_FPS}]")
+    return int(frames), int(check_range("fps", fps, gt=0.0, le=float(MAX_FPS)))
+
+
 def animate(ds: xr.Dataset, out: str | Path, *, frames: int = 200, fps: int = 20,
             t_range: tuple[float, float] | None = None, half_width: float | None = None) -> Path:
     """Write the animation of a full-model trajectory to ``out`` (.gif or .mp4)."""
@@ -44,9 +59,7 @@ def animate(ds: xr.Dataset, out: str | Path, *, frames: int = 200, fps: int = 20
         raise ParameterError("out", str(out), "must end in .gif or .mp4")
     if not all(v in ds for v in ("x", "X", "Y", "Z")):
         raise ParameterError("model", ds.attrs.get("model"), "animation needs the full model (x, X, Y, Z)")
-    if isinstance(frames, bool) or int(frames) < 2:
-        raise ParameterError("frames", frames, "must be an integer >= 2")
-    fps = int(check_range("fps", fps, gt=0.0, le=120.0))
+    frames, fps = check_frames(frames, fps)
     if out.suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise ParameterError("out", str(out), "MP4 needs ffmpeg on the PATH; write a .gif instead")
     A, B, r = float(ds.attrs["A"]), float(ds.attrs["B"]), float(ds.attrs["r"])

@@ -25,6 +25,9 @@ from ..errors import ParameterError
 
 DEFAULT_CHUNK_SIZE = 1024
 MAX_CHUNK_SIZE = 10_000_000
+MAX_POINTS = 100_000_000          # a larger sweep needs --max-points (days of computing)
+PLAN_BYTES_PER_CHUNK = 16         # done flag, its test and the to-do index, per chunk
+MAX_PLAN_BYTES = 1 << 30          # ~1 GB of bookkeeping before anything is computed
 
 
 def check_chunk_size(chunk_size: object) -> int:
@@ -34,6 +37,28 @@ def check_chunk_size(chunk_size: object) -> int:
     if not 1 <= n <= MAX_CHUNK_SIZE:
         raise ParameterError("chunk_size", chunk_size, f"must be between 1 and {MAX_CHUNK_SIZE}")
     return n
+
+
+def check_size(points: int, n_chunks: int, max_points: int | None = None) -> None:
+    """Refuse, before anything is allocated or created, a sweep of more than ``MAX_POINTS``
+    points, or one whose plan alone would take more than ``MAX_PLAN_BYTES`` (one done flag per
+    chunk), unless ``max_points`` (``--max-points``) allows that many points."""
+    if max_points is not None:
+        if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) \
+                or max_points < 1:
+            raise ParameterError("max_points", max_points, "must be an integer >= 1")
+        if points <= max_points:
+            return
+    plan_bytes = n_chunks * PLAN_BYTES_PER_CHUNK
+    if points > (MAX_POINTS if max_points is None else max_points):
+        raise ParameterError("--vary", f"{points:.3g} points", f"the grid has more than "
+                             f"{MAX_POINTS if max_points is None else max_points:.3g} points; pass "
+                             f"--max-points {points} to run it anyway (or use fewer points)")
+    if plan_bytes > MAX_PLAN_BYTES:
+        raise ParameterError("--chunk-size", f"{n_chunks} chunks", f"the plan alone would need "
+                             f"{plan_bytes / 1e9:.1f} GB (more than {MAX_PLAN_BYTES / 1e9:.1f} GB) "
+                             f"for {points} points; use a larger --chunk-size, or pass --max-points "
+                             f"{points} to run it anyway")
 
 
 def chunk_shape_for(shape: tuple[int, ...], chunk_size: int) -> tuple[int, ...]:
@@ -100,5 +125,12 @@ class ChunkPlan:
         return (self[i] for i in range(self.n_chunks))
 
     def chunk_sizes(self, indices: np.ndarray | list[int]) -> int:
-        """Total number of points in the chunks ``indices``."""
-        return int(sum(self[int(i)].size for i in indices))
+        """Total number of points in the chunks ``indices`` (vectorised: no Chunk objects)."""
+        idx = np.asarray(indices, dtype=np.int64).reshape(-1)
+        if idx.size == 0:
+            return 0
+        pos = np.unravel_index(idx, self.grid)
+        sizes = np.ones(idx.size, dtype=np.int64)
+        for p, c, n in zip(pos, self.chunk_shape, self.shape):
+            sizes *= np.minimum(c, n - p.astype(np.int64) * c)
+        return int(sizes.sum())

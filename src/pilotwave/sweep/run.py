@@ -22,10 +22,10 @@ from ..analysis import Behavior
 from ..errors import ParameterError
 from . import hooks
 from .executors import make_executor, parse_scheduler
-from .plan import DEFAULT_CHUNK_SIZE, ChunkPlan, check_chunk_size
+from .plan import DEFAULT_CHUNK_SIZE, ChunkPlan, check_chunk_size, check_size
 from .progress import make_progress
 from .spec import SweepSpec
-from .store import MemoryStore, ZarrStore
+from .store import MemoryStore, ZarrStore, done_summary, todo_chunks
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -73,7 +73,8 @@ class SweepReport:
 
 
 def run_sweep(spec: SweepSpec, store: str | os.PathLike | None = None, chunk_size: int | None = None,
-              scheduler: object = None, progress: bool = True, overwrite: bool = False) -> xr.Dataset:
+              scheduler: object = None, progress: bool = True, overwrite: bool = False,
+              wait: bool = False, max_points: int | None = None) -> xr.Dataset:
     """Run (or resume) a sweep and return it as an xarray Dataset.
 
     ``store``: path of a Zarr v3 store (created, or resumed when it holds the same sweep;
@@ -81,31 +82,45 @@ def run_sweep(spec: SweepSpec, store: str | os.PathLike | None = None, chunk_siz
     computes in memory. ``chunk_size``: points per unit of work (default 1024; when resuming,
     the store's). ``scheduler``: None (this machine), ``"local:N"``, a dask address or a
     ``distributed.Client``. ``progress``: show a bar on stderr if it is a terminal. The returned
-    Dataset is opened lazily from the store.
+    Dataset is opened lazily from the store. One process writes a store at a time: another
+    writer raises ``StoreBusyError`` at once, or with ``wait`` waits for the lock. A grid above
+    ``plan.MAX_POINTS`` points (or whose plan needs more than ~1 GB) is refused unless
+    ``max_points`` allows it.
     """
     return run_sweep_report(spec, store, chunk_size=chunk_size, scheduler=scheduler,
-                            progress=progress, overwrite=overwrite).dataset
+                            progress=progress, overwrite=overwrite, wait=wait,
+                            max_points=max_points).dataset
 
 
 def run_sweep_report(spec: SweepSpec, store: str | os.PathLike | None = None,
                      chunk_size: int | None = None, scheduler: object = None,
-                     progress: bool = True, overwrite: bool = False) -> SweepReport:
+                     progress: bool = True, overwrite: bool = False, wait: bool = False,
+                     max_points: int | None = None) -> SweepReport:
     """``run_sweep`` returning the dataset plus what was done (``SweepReport``)."""
     t_start = time.perf_counter()
     if not isinstance(spec, SweepSpec):
         raise ParameterError("spec", spec, "must be a SweepSpec (pilotwave.sweep.make_spec)")
     if chunk_size is not None:
         chunk_size = check_chunk_size(chunk_size)
+    size = DEFAULT_CHUNK_SIZE if chunk_size is None else chunk_size
+    check_size(spec.size, ChunkPlan.for_grid(spec.shape, size).n_chunks, max_points)
     parse_scheduler(scheduler)  # validate before anything is created or overwritten
     if store is None:
-        size = DEFAULT_CHUNK_SIZE if chunk_size is None else chunk_size
         target: MemoryStore | ZarrStore = MemoryStore(spec, ChunkPlan.for_grid(spec.shape, size), size)
     else:
-        target = ZarrStore.open(store, spec, chunk_size, DEFAULT_CHUNK_SIZE, overwrite=overwrite)
+        target = ZarrStore.open(store, spec, chunk_size, DEFAULT_CHUNK_SIZE, overwrite=overwrite,
+                                wait=wait)
+    try:
+        return _run(spec, store, target, scheduler, progress, t_start)
+    finally:
+        target.close()
+
+
+def _run(spec: SweepSpec, store: str | os.PathLike | None, target: MemoryStore | ZarrStore,
+         scheduler: object, progress: bool, t_start: float) -> SweepReport:
+    """Compute the chunks of ``target`` that are not done, writing each (the one writer)."""
     plan = target.plan
-    done = target.done()
-    todo = np.flatnonzero(~done)
-    already = plan.chunk_sizes(np.flatnonzero(done))
+    n_resumed, already = done_summary(target)
     computed = chunks_computed = 0
     compute_s = write_s = warmup_s = 0.0
     phase_s = 0.0
@@ -113,14 +128,14 @@ def run_sweep_report(spec: SweepSpec, store: str | os.PathLike | None = None,
     executor = None
     try:
         with make_progress(progress, spec.size, already) as bar:
-            if len(todo):
+            if n_resumed < plan.n_chunks:
                 executor = make_executor(scheduler)
                 name = executor.name
                 t0 = time.perf_counter()
                 executor.warm_up(spec)
                 warmup_s = time.perf_counter() - t0
                 t_phase = time.perf_counter()
-                for res in executor.map((plan[int(i)] for i in todo), spec):
+                for res in executor.map(todo_chunks(target), spec):
                     t1 = time.perf_counter()
                     target.write(res.chunk, res.arrays)
                     write_s += time.perf_counter() - t1
@@ -131,7 +146,7 @@ def run_sweep_report(spec: SweepSpec, store: str | os.PathLike | None = None,
                     hooks.after_chunk_written()
                 phase_s = time.perf_counter() - t_phase
     except KeyboardInterrupt:
-        n_done = int(np.count_nonzero(target.done()))
+        n_done = done_summary(target)[0]
         raise SweepInterrupted(None if store is None else os.fspath(store), n_done,
                                plan.n_chunks) from None
     finally:
@@ -142,7 +157,7 @@ def run_sweep_report(spec: SweepSpec, store: str | os.PathLike | None = None,
     return SweepReport(
         dataset=target.dataset(), store=None if store is None else os.fspath(store),
         trajectories=spec.size, computed=computed, chunks=plan.n_chunks,
-        chunks_computed=chunks_computed, chunks_resumed=int(np.count_nonzero(done)),
+        chunks_computed=chunks_computed, chunks_resumed=n_resumed,
         elapsed_s=elapsed, wall_s=time.perf_counter() - t_start, write_s=write_s,
         warmup_s=warmup_s, scheduler=name,
         counts={b.name: int(counts[b.value]) for b in Behavior})

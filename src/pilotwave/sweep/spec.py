@@ -359,3 +359,30 @@ def check_points(spec: SweepSpec) -> None:
         if a.name == "seed":
             for v in a.values:
                 check_seed(float(v))
+
+
+def spec_from_json(text: str) -> SweepSpec:
+    """The specification recorded in a store's ``spec`` attribute (the inverse of ``to_json``;
+    raises ``ParameterError`` unless it reproduces ``text``'s canonical form exactly)."""
+    from ..solvers.presets import SolverSettings
+
+    try:
+        d = json.loads(text)
+        if d.get("format") != SPEC_FORMAT:
+            raise ValueError(f"format {d.get('format')!r}, expected {SPEC_FORMAT!r}")
+        axes = tuple(linspace_axis(a["name"], a["start"], a["stop"], a["n"]) if "n" in a
+                     else values_axis(a["name"], a["values"]) for a in d["axes"])
+        cfg = d["config"]
+        config = RunConfig(model=cfg["model"], ic=cfg["ic"], perturbation=cfg["perturbation"],
+                           t_end=cfg["t_end"], window=cfg["window"], dt_out=cfg["dt_out"],
+                           settings=SolverSettings(**cfg["settings"]), lyapunov=cfg["lyapunov"],
+                           thresholds=Thresholds(**cfg["thresholds"]),
+                           early_exit=cfg["early_exit"])
+        spec = SweepSpec(axes=axes, fixed=dict(sorted(d["fixed"].items())), config=config)
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ParameterError("spec", None, f"attribute is not a readable sweep specification "
+                             f"({' '.join(str(exc).split())[:160]})") from None
+    if spec.to_json() != canonical_json(d):
+        raise ParameterError("spec", None, "attribute does not describe a sweep this version "
+                             "reproduces exactly")
+    return spec

@@ -35,6 +35,7 @@ import os
 import shutil
 import uuid
 from pathlib import Path
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -46,10 +47,12 @@ from ..analysis.evaluate import N_MAXIMA_STORED
 from ..errors import ParameterError
 from ..model import get_model
 from ..solvers import layout as L
+from .integrity import DIGEST_VAR, HASH_ATTR, REPAIR_HINT, Damage, attrs_hash, chunk_digest, verify
+from .lock import StoreLock
 from .plan import Chunk, ChunkPlan
 from .spec import LONG_NAMES, SPEC_FORMAT, SweepSpec, x0_rule
 
-STORE_FORMAT = "pilotwave.sweep-store/2"
+STORE_FORMAT = "pilotwave.sweep-store/3"   # 3: CRC-32C on every object, chunk digests, spec_sha256
 MAXIMUM_DIM = "maximum"
 CHECKPOINT_DIM = "checkpoint"
 CHUNK_DIM = "chunk"
@@ -145,6 +148,7 @@ def root_attrs(spec: SweepSpec, plan: ChunkPlan, chunk_size: int, created: str) 
     attrs["chunk_shape"] = [int(c) for c in plan.chunk_shape]
     attrs["n_chunks"] = plan.n_chunks
     attrs["spec"] = spec.to_json()
+    attrs[HASH_ATTR] = attrs_hash(attrs, (CREATED_ATTR,))
     return attrs
 
 
@@ -182,7 +186,7 @@ def disk_names(spec: SweepSpec) -> dict[str, str]:
     trailing underscores (``X_min_``) and its real name in the array's ``pilotwave_name``
     attribute; ``open_store`` gives the real names back.
     """
-    names = STORED + tuple(spec.dims) + (DONE_VAR,)
+    names = STORED + tuple(spec.dims) + (DONE_VAR, DIGEST_VAR)
     taken = {n.lower() for n in names if n == n.lower()}
     out: dict[str, str] = {}
     for n in names:
@@ -223,15 +227,21 @@ class MemoryStore:
         self.arrays = {n: np.full(shape_of(spec, n), fill_value(stored_dtype(n)), stored_dtype(n))
                        for n in STORED}
         self.flags = np.zeros(plan.n_chunks, dtype=np.int8)
+        self.digests = np.zeros(plan.n_chunks, dtype=np.int64)
         self.resumed = False
+        self.damage = None
 
-    def done(self) -> np.ndarray:
-        return self.flags.astype(bool)
+    def close(self) -> None:
+        pass
+
+    def done(self, start: int = 0, stop: int | None = None) -> np.ndarray:
+        return self.flags[start:stop].astype(bool)
 
     def write(self, chunk: Chunk, arrays: dict[str, np.ndarray]) -> None:
         for n in STORED:
             a = self.arrays[n]
             a[chunk.region] = arrays[n].reshape(chunk.shape + a.shape[len(chunk.shape):])
+        self.digests[chunk.index] = digest_of(chunk, arrays)
         self.flags[chunk.index] = 1
 
     def dataset(self) -> xr.Dataset:
@@ -239,11 +249,51 @@ class MemoryStore:
         data = {n: xr.Variable(dims_of(self.spec, n), self.arrays[n], variable_attrs(n, t_end))
                 for n in STORED}
         data[DONE_VAR] = xr.Variable((CHUNK_DIM,), self.flags, done_attrs())
+        data[DIGEST_VAR] = xr.Variable((CHUNK_DIM,), self.digests, digest_attrs())
         coords = {d: coordinate(self.spec, d) for d in self.spec.dims}
         return xr.Dataset(data, coords=coords, attrs=dict(self.attrs))
 
     def counts(self) -> np.ndarray:
         return bincount(self.arrays["behavior"])
+
+
+DONE_SLAB = 1 << 16   # done flags read at a time: memory bounded whatever the number of chunks
+
+
+def done_slabs(store: "MemoryStore | ZarrStore") -> Iterator[tuple[int, np.ndarray]]:
+    """(first chunk index, done flags) of consecutive slabs of at most ``DONE_SLAB`` chunks."""
+    n = store.plan.n_chunks
+    for start in range(0, n, DONE_SLAB):
+        yield start, store.done(start, min(n, start + DONE_SLAB))
+
+
+def done_summary(store: "MemoryStore | ZarrStore") -> tuple[int, int]:
+    """(chunks done, points in them), read slab by slab."""
+    chunks = points = 0
+    for start, flags in done_slabs(store):
+        idx = start + np.flatnonzero(flags)
+        chunks += idx.size
+        points += store.plan.chunk_sizes(idx)
+    return chunks, points
+
+
+def todo_chunks(store: "MemoryStore | ZarrStore") -> Iterator[Chunk]:
+    """The chunks not done, in plan order, found lazily slab by slab."""
+    for start, flags in done_slabs(store):
+        for i in np.flatnonzero(~flags):
+            yield store.plan[start + int(i)]
+
+
+def digest_of(chunk: Chunk, arrays: dict[str, np.ndarray]) -> np.int64:
+    """The digest of one chunk's results as ``compute_chunk`` returns them (flat per point)."""
+    data = {n: arrays[n].reshape(chunk.shape + arrays[n].shape[1:]) for n in STORED}
+    return chunk_digest(chunk.index, data, STORED, {n: stored_dtype(n) for n in STORED})
+
+
+def digest_attrs() -> dict[str, Any]:
+    return {"long_name": "BLAKE2b-64 digest of chunk i's results (its index and the bytes of "
+                         "every variable in storage order, NaNs as one NaN), written before its "
+                         "done flag; checked by `pilotwave verify`"}
 
 
 def done_attrs() -> dict[str, Any]:
@@ -269,6 +319,8 @@ class ZarrStore:
         self._group = zarr.open_group(str(self.path), mode="r+", zarr_format=3)
         self._disk = disk_names(spec)
         self._done = self._group[DONE_VAR]
+        self._digest = self._group[DIGEST_VAR]
+        self.damage: Damage | None = None   # what a resume found damaged and repaired
         self._arrays = {n: self._group[self._disk[n]] for n in STORED}
         self._async = ({n: a._async_array for n, a in self._arrays.items()}
                        if _sync is not None and all(hasattr(a, "_async_array")
@@ -278,33 +330,51 @@ class ZarrStore:
     # -- opening -------------------------------------------------------------------------
     @classmethod
     def open(cls, path: str | os.PathLike, spec: SweepSpec, chunk_size: int | None,
-             default_chunk_size: int, overwrite: bool = False) -> "ZarrStore":
-        """Create the store, or reopen it for resuming after checking that it holds ``spec``."""
+             default_chunk_size: int, overwrite: bool = False, wait: bool = False) -> "ZarrStore":
+        """Create the store, or reopen it for resuming after checking that it holds ``spec``.
+
+        The store's lock (``lock.StoreLock``) is taken first and held until ``close``: a second
+        writer is refused (or, with ``wait``, waits), so the checks below and the creation or
+        replacement run in one process at a time."""
         path = Path(os.fspath(path))
-        state = inspect_path(path)
-        if state == "other":
-            raise StoreError(path, f"store {path} exists and is not a Zarr store; refusing to "
-                                   "touch it (choose another --store)")
-        if state == "zarr" and overwrite:
-            shutil.rmtree(path)
-            state = "absent"
-        if state == "zarr":
-            attrs = read_attrs(path)
-            size = check_same_sweep(path, attrs, spec, chunk_size)
-            plan = ChunkPlan.for_grid(spec.shape, size)
-            if not template_complete(path, spec, plan):
-                raise StoreError(path, f"store {path} is damaged (variables missing or unreadable); "
-                                       "use --overwrite to replace it")
-            remove_partials(path)
-            return cls(path, spec, plan, attrs, resumed=True)
-        size = default_chunk_size if chunk_size is None else chunk_size
-        plan = ChunkPlan.for_grid(spec.shape, size)
-        attrs = create(path, spec, plan, size)
-        return cls(path, spec, plan, attrs, resumed=False)
+        refuse_foreign(path)  # before taking a lock beside something that is not ours
+        lock = StoreLock(path, wait=wait)
+        try:
+            state = store_kind(path)
+            refuse_foreign(path, state)
+            if state == "sweep" and overwrite:
+                replace_store(path)
+                state = "absent"
+            if state == "sweep":
+                attrs = read_attrs(path)
+                size = check_same_sweep(path, attrs, spec, chunk_size)
+                plan = ChunkPlan.for_grid(spec.shape, size)
+                remove_partials(path)
+                damage = verify(path, spec, repair=True)
+                store = cls(path, spec, plan, read_attrs(path), resumed=True)
+                store.damage = damage
+            else:
+                size = default_chunk_size if chunk_size is None else chunk_size
+                plan = ChunkPlan.for_grid(spec.shape, size)
+                attrs = create(path, spec, plan, size)
+                store = cls(path, spec, plan, attrs, resumed=False)
+        except BaseException:
+            lock.release()
+            raise
+        store._lock = lock
+        return store
+
+    def close(self) -> None:
+        """Release the store's lock (also released by the OS if the process dies)."""
+        lock = getattr(self, "_lock", None)
+        if lock is not None:
+            lock.release()
+            self._lock = None
 
     # -- the store protocol ----------------------------------------------------------------
-    def done(self) -> np.ndarray:
-        return np.asarray(self._done[:]) == 1
+    def done(self, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """The done flags of chunks ``start:stop`` (read in slabs by ``done_slabs``)."""
+        return np.asarray(self._done[start:stop]) == 1
 
     def write(self, chunk: Chunk, arrays: dict[str, np.ndarray]) -> None:
         """Write one chunk's results, then its done flag.
@@ -322,6 +392,7 @@ class ZarrStore:
         else:  # pragma: no cover - another zarr: the public API, one variable at a time
             for n in STORED:
                 self._arrays[n][chunk.region] = data[n]
+        self._digest[chunk.index] = digest_of(chunk, arrays)
         self._done[chunk.index] = 1
 
     def write_with_xarray(self, chunk: Chunk, arrays: dict[str, np.ndarray]) -> None:
@@ -332,6 +403,7 @@ class ZarrStore:
         renamed = {n: d for n, d in self._disk.items() if d != n}
         xr.Dataset(data).rename(renamed).to_zarr(str(self.path), region=region, mode="r+",
                                                     zarr_format=3, consolidated=False)
+        self._digest[chunk.index] = digest_of(chunk, arrays)
         self._done[chunk.index] = 1
 
     def dataset(self) -> xr.Dataset:
@@ -359,7 +431,10 @@ async def _write_all(arrays: dict[str, Any], region: tuple[slice, ...],
 
 
 def open_store(path: str | os.PathLike) -> xr.Dataset:
-    """Open a sweep store lazily (nothing is read until a variable's values are used)."""
+    """Open a sweep store lazily (nothing is read until a variable's values are used; every
+    object read is checked against its CRC-32C). Raises ``StoreError`` when the root attributes
+    no longer match their recorded hash (``spec_sha256``)."""
+    check_attrs_hash(Path(os.fspath(path)))
     ds = xr.open_dataset(os.fspath(path), engine="zarr", consolidated=False, chunks=None,
                          zarr_format=3)
     real = {k: v.attrs[NAME_ATTR] for k, v in ds.variables.items() if NAME_ATTR in v.attrs}
@@ -367,7 +442,7 @@ def open_store(path: str | os.PathLike) -> xr.Dataset:
         ds = ds.rename(real)
         for n in real.values():
             del ds[n].attrs[NAME_ATTR]
-    order = [n for n in STORED + (DONE_VAR,) if n in ds.data_vars]
+    order = [n for n in STORED + (DONE_VAR, DIGEST_VAR) if n in ds.data_vars]
     ds = ds[order + [n for n in ds.data_vars if n not in order]]
     for n in ("behavior", DONE_VAR):  # JSON attributes come back as lists; CF wants the dtype
         if n in ds and "flag_values" in ds[n].attrs:
@@ -375,15 +450,50 @@ def open_store(path: str | os.PathLike) -> xr.Dataset:
     return ds
 
 
-def inspect_path(path: Path) -> str:
-    if not path.exists():
+def check_attrs_hash(path: Path) -> None:
+    """Raise ``StoreError`` if a sweep store's root attributes were edited (a store of an
+    earlier format, without ``spec_sha256``, is not checked)."""
+    try:
+        attrs = group_attrs(path)
+    except (OSError, ValueError):
+        return   # not a readable group: xarray says why
+    if HASH_ATTR in attrs and attrs_hash(attrs, (CREATED_ATTR,)) != attrs[HASH_ATTR]:
+        raise StoreError(path, f"store {path} is damaged: its attributes were edited "
+                               f"({HASH_ATTR} does not match); repair it with: {REPAIR_HINT} "
+                               f"{path}")
+
+
+def store_kind(path: Path) -> str:
+    """What is at ``path``: "absent", "empty" (an empty directory), "sweep" (a pilotwave sweep
+    store: its attributes say so), "zarr" (another Zarr store) or "other"."""
+    if not path.exists() and not path.is_symlink():
         return "absent"
-    if path.is_dir():
+    if path.is_dir() and not path.is_symlink():
         if (path / "zarr.json").is_file():
-            return "zarr"
+            return "sweep" if is_sweep_store(path) else "zarr"
         if not any(path.iterdir()):
-            return "absent"
+            return "empty"
     return "other"
+
+
+def refuse_foreign(path: Path, state: str | None = None) -> None:
+    """Raise ``StoreError`` unless ``path`` is absent, an empty directory or a sweep store:
+    nothing else is ever written into, replaced or deleted (whatever ``--overwrite`` says)."""
+    state = store_kind(path) if state is None else state
+    if state == "other":
+        raise StoreError(path, f"store {path} exists and is not a Zarr store; refusing to "
+                               "touch it (choose another --store)")
+    if state == "zarr":
+        raise StoreError(path, f"store {path} is a Zarr store but not a pilotwave sweep store; "
+                               "refusing to touch it (choose another --store)")
+
+
+def replace_store(path: Path) -> None:
+    """Delete the sweep store at ``path`` (``--overwrite``; the caller holds its lock): renamed
+    aside first, so that ``path`` is never half deleted."""
+    trash = path.absolute().parent / f".{path.name}.replaced-{uuid.uuid4().hex[:12]}"
+    os.rename(path, trash)
+    shutil.rmtree(trash, ignore_errors=True)
 
 
 def group_attrs(path: Path) -> dict[str, Any]:
@@ -395,10 +505,13 @@ def group_attrs(path: Path) -> dict[str, Any]:
 
 def is_sweep_store(path: Path) -> bool:
     """True for a pilotwave sweep store of any format version (never to be replaced by
-    anything but a sweep)."""
+    anything but a sweep): a Zarr group whose attributes say so, holding only Zarr nodes
+    (directories) beside its ``zarr.json``."""
     try:
-        return "pilotwave_format" in group_attrs(path)
-    except (OSError, ValueError):
+        if "pilotwave_format" not in group_attrs(path):
+            return False
+        return all(p.is_dir() or p.name == "zarr.json" for p in path.iterdir())
+    except (OSError, ValueError, AttributeError):
         return False
 
 
@@ -409,8 +522,9 @@ def read_attrs(path: Path) -> dict[str, Any]:
         raise StoreError(path, f"store {path} is unreadable ({exc}); use --overwrite to replace it"
                          ) from None
     if attrs.get("pilotwave_format") != STORE_FORMAT or "spec" not in attrs:
-        raise StoreError(path, f"store {path} is a Zarr store but not a pilotwave sweep store; "
-                               "use --overwrite to replace it")
+        raise StoreError(path, f"store {path} is a pilotwave store of another format "
+                               f"({attrs.get('pilotwave_format')!r}, this version writes "
+                               f"{STORE_FORMAT!r}); use --overwrite to replace it")
     return attrs
 
 
@@ -483,13 +597,23 @@ def _describe_axis(a: dict[str, Any]) -> str:
     return f"{a['name']}={shown}" + (f",... ({len(vals)} values)" if len(vals) > 6 else "")
 
 
-def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dict[str, Any]:
-    """Write the store's metadata and coordinates (no data) from a lazy dask template."""
+def codecs() -> dict[str, Any]:
+    """Every array's bytes-to-bytes codecs: Zarr v3's default Zstandard, then a CRC-32C of the
+    compressed object (checked on every read)."""
+    from zarr.codecs import Crc32cCodec, ZstdCodec
+
+    return {"compressors": (ZstdCodec(level=0, checksum=False), Crc32cCodec())}
+
+
+def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int,
+           created: str | None = None) -> dict[str, Any]:
+    """Write the store's metadata and coordinates (no data) from a lazy dask template
+    (``created``: the creation time to record, default now)."""
     try:
         import dask.array as da
     except ImportError:  # pragma: no cover - dask is installed with pilotwave[distributed]
         raise StoreError(path, "writing a sweep store needs dask: pip install 'dask[array]'") from None
-    attrs = root_attrs(spec, plan, chunk_size, utc_now())
+    attrs = root_attrs(spec, plan, chunk_size, utc_now() if created is None else created)
     data: dict[str, xr.Variable] = {}
     encoding: dict[str, dict[str, Any]] = {}
     for n in STORED:
@@ -498,11 +622,16 @@ def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dic
         # one dask chunk per variable: the template is never computed, only its metadata written
         lazy = da.full(shape, fill_value(dtype), dtype=dtype, chunks=shape)
         data[n] = xr.Variable(dims_of(spec, n), lazy, variable_attrs(n, spec.config.t_end))
-        encoding[n] = {"chunks": chunks_of(plan, n), "fill_value": fill_value(dtype)}
+        encoding[n] = {"chunks": chunks_of(plan, n), "fill_value": fill_value(dtype), **codecs()}
     data[DONE_VAR] = xr.Variable((CHUNK_DIM,), da.zeros(plan.n_chunks, dtype=np.int8,
                                                         chunks=plan.n_chunks), done_attrs())
-    encoding[DONE_VAR] = {"chunks": (1,), "fill_value": 0}
+    encoding[DONE_VAR] = {"chunks": (1,), "fill_value": 0, **codecs()}
+    data[DIGEST_VAR] = xr.Variable((CHUNK_DIM,), da.zeros(plan.n_chunks, dtype=np.int64,
+                                                          chunks=plan.n_chunks), digest_attrs())
+    encoding[DIGEST_VAR] = {"chunks": (1,), "fill_value": 0, **codecs()}
     coords = {d: coordinate(spec, d) for d in spec.dims}
+    for d in spec.dims:
+        encoding[d] = dict(codecs())
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
     disk = disk_names(spec)
     for n, d in disk.items():
@@ -516,6 +645,8 @@ def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dic
     tmp = parent / f".{path.name}.creating-{uuid.uuid4().hex[:12]}"
     try:
         parent.mkdir(parents=True, exist_ok=True)
+        # the caller holds the store's lock: a temporary directory left here is a dead
+        # creator's (a live one would hold the lock)
         for stale in parent.glob(f".{path.name}.creating-*"):
             shutil.rmtree(stale, ignore_errors=True)
         ds.to_zarr(str(tmp), mode="w-", compute=False, zarr_format=3, consolidated=False,
@@ -531,39 +662,9 @@ def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int) -> dic
     return attrs
 
 
-def template_complete(path: Path, spec: SweepSpec, plan: ChunkPlan) -> bool:
-    """True when every variable of the sweep exists with its shape, dtype and chunks."""
-    import zarr
-
-    try:
-        group = zarr.open_group(str(path), mode="r", zarr_format=3)
-        names = set(group.array_keys())
-        disk = disk_names(spec)
-        for n in STORED + tuple(spec.dims) + (DONE_VAR,):
-            if disk[n] not in names:
-                return False
-        for n in STORED:
-            arr = group[disk[n]]
-            if (tuple(arr.shape) != shape_of(spec, n) or arr.dtype != stored_dtype(n)
-                    or tuple(arr.chunks) != chunks_of(plan, n)):
-                raise StoreError(path, f"store {path}: variable {n} has shape {arr.shape}, "
-                                       f"expected {shape_of(spec, n)}; use --overwrite")
-        if group[DONE_VAR].shape != (plan.n_chunks,):
-            raise StoreError(path, f"store {path}: {DONE_VAR} does not match the chunk plan; "
-                                   "use --overwrite")
-        for d in spec.dims:
-            if not np.array_equal(np.asarray(group[disk[d]][:]), spec.coords()[d]):
-                raise StoreError(path, f"store {path}: the coordinates of {d} differ from this "
-                                       "command's (another numpy?); use --overwrite")
-    except StoreError:
-        raise
-    except Exception:  # noqa: BLE001 - unreadable metadata: treat as an unfinished template
-        return False
-    return True
-
-
 def remove_partials(path: Path) -> int:
-    """Delete temporary files that a killed writer can leave (``*.partial``)."""
+    """Delete temporary files that a killed writer can leave (``*.partial``; the caller holds
+    the store's lock, so no live writer owns one)."""
     n = 0
     for root, _dirs, files in os.walk(path):
         for f in files:
