@@ -165,7 +165,8 @@ def test_classifier_rules():
     assert c() == (Behavior.back_and_forth, 0)
     assert c(x_shift_per_period=2.0)[0] == Behavior.runaway
     assert c(max_abs_X=5e-4, max_abs_X_early=5e-4, max_abs_X_late=1e-5) == (Behavior.stationary, 0)
-    assert c(status=1)[0] == Behavior.diverged
+    assert c(status=1) == (Behavior.failed, Flag.non_finite)   # issue 14: failed, not diverged
+    assert c(status=3) == (Behavior.failed, Flag.step_budget)
     irr = c(maxima_per_period=0, lyapunov=0.3)
     assert irr == (Behavior.irregular, 0)
     quasi = c(maxima_per_period=0, lyapunov=0.001)

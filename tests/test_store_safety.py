@@ -189,3 +189,295 @@ def test_animation_bounds_are_checked_before_integrating(tmp_path, capsys, extra
                       "--t-end", "1e6", "--out", tmp_path / "a.gif", *extra], capsys)
     one_line_error(rc, err)
     assert word in err and time.perf_counter() - t0 < 2.0
+
+
+# -- item 1: one writer per store ---------------------------------------------------------------
+
+def test_a_second_writer_is_refused_naming_the_holder_or_waits(tmp_path, capsys, reference):
+    import socket
+    import threading
+
+    from pilotwave.sweep.lock import StoreLock
+
+    store = tmp_path / "s.zarr"
+    lock = StoreLock(store)
+    try:
+        t0 = time.perf_counter()
+        rc, _, err = cli(["sweep", *GRID, "--store", store], capsys)
+        one_line_error(rc, err)
+        assert f"pid {os.getpid()} host {socket.gethostname()}" in err and "--wait" in err
+        assert time.perf_counter() - t0 < 5 and not store.exists()
+        threading.Timer(1.0, lock.release).start()
+        rc, out, err = cli(["sweep", *GRID, "--store", store, "--wait", "--json"], capsys)
+        assert rc == 0 and json.loads(out)["computed"] == N_POINTS, err
+    finally:
+        lock.release()
+    same_store(store, reference)
+
+
+def run_cli_process(args, env):
+    code = f"from pilotwave.cli import main; main({[str(a) for a in args]!r})"
+    return subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def done_flags(store: Path) -> int:
+    d = store / "chunk_done" / "c"
+    return sum(1 for p in d.iterdir() if not p.name.startswith(".")) if d.is_dir() else 0
+
+
+def crowd(tmp_path, reference, n: int, delay: float) -> None:
+    """n simultaneous creators (the lock holder killed with SIGKILL after 2 chunks), then n
+    simultaneous resumers (half of them with --wait): one store, bitwise the uninterrupted
+    one; every process either wrote, was refused in one line naming the holder, or waited; no
+    chunk computed twice after the kill."""
+    store = tmp_path / "crowd.zarr"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path), **{hooks.DELAY: str(delay)})
+    procs = [run_cli_process(["sweep", *GRID, "--store", store], env) for _ in range(n)]
+    deadline = time.monotonic() + 600
+    # the holder sleeps `delay` after each chunk: kill it once the others have all given up
+    while (done_flags(store) < 1 or sum(p.poll() is None for p in procs) > 1) \
+            and time.monotonic() < deadline:
+        time.sleep(0.05)
+    holder = int((tmp_path / ".crowd.zarr.lock").read_text().split()[1])
+    assert done_flags(store) < N_CHUNKS, "the holder finished before the others tried: raise delay"
+    os.kill(holder, signal.SIGKILL)
+    outcomes = [(p.pid, p.wait(timeout=300), *p.communicate()) for p in procs]
+    for pid, rc, out, err in outcomes:
+        assert "Traceback" not in err, err
+        if pid == holder:
+            assert rc == -signal.SIGKILL
+        else:
+            assert rc == 2 and "in use by another writer" in err and err.count("\n") == 1, err
+    missing = N_CHUNKS - done_flags(store)
+    assert 0 < missing < N_CHUNKS
+    log = tmp_path / "log"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path), **{hooks.LOG: str(log)})
+    procs = [run_cli_process(["sweep", *GRID, "--store", store, "--json"]
+                             + (["--wait"] if k % 2 else []), env) for k in range(n)]
+    outcomes = [(p.wait(timeout=300), *p.communicate()) for p in procs]
+    computed = 0
+    for k, (rc, out, err) in enumerate(outcomes):
+        assert "Traceback" not in err, err
+        if rc == 0:
+            computed += json.loads(out)["computed"]
+        else:
+            assert k % 2 == 0 and rc == 2 and "in use by another writer" in err, (k, rc, err)
+    assert computed == 4 * missing
+    assert len(log.read_text().split()) == missing        # each missing chunk computed once
+    same_store(store, reference)
+    assert not list(tmp_path.glob(".crowd.zarr.creating-*"))
+
+
+def test_creators_and_resumers_at_once(tmp_path, reference):
+    crowd(tmp_path, reference, 4, delay=4.0)
+
+
+@pytest.mark.slow
+def test_twenty_creators_and_twenty_resumers(tmp_path, reference):
+    crowd(tmp_path, reference, 20, delay=20.0)
+
+
+# -- item 2: checksums, verification, repair ------------------------------------------------------
+
+def flip_byte(p: Path) -> None:
+    b = bytearray(p.read_bytes())
+    b[len(b) // 2] ^= 0x10
+    p.write_bytes(bytes(b))
+
+
+def truncate(p: Path) -> None:
+    p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2])
+
+
+def swap(a: Path, b: Path) -> None:
+    x, y = a.read_bytes(), b.read_bytes()
+    a.write_bytes(y)
+    b.write_bytes(x)
+
+
+def edit_json(p: Path, change) -> None:
+    meta = json.loads(p.read_text())
+    change(meta)
+    p.write_text(json.dumps(meta, indent=2))
+
+
+CORRUPTIONS = {
+    # name: (damage, chunks that must be named (None: metadata))
+    "truncated behavior chunk": (lambda s: truncate(s / "behavior/c/2/0"), [2]),
+    "deleted behavior chunk": (lambda s: (s / "behavior/c/2/0").unlink(), [2]),
+    "deleted velocity chunk": (lambda s: (s / "mean_velocity/c/1/0").unlink(), [1]),
+    "bit flip in a velocity chunk": (lambda s: flip_byte(s / "mean_velocity/c/3/0"), [3]),
+    "swapped chunk files": (lambda s: swap(s / "mean_velocity/c/1/0", s / "mean_velocity/c/4/0"),
+                            [1, 4]),
+    "garbage done flag": (lambda s: (s / "chunk_done/c/5").write_bytes(b"\x00garbage\xff"), [5]),
+    "truncated digest": (lambda s: truncate(s / "chunk_digest/c/0"), [0]),
+    "edited t_end attribute": (lambda s: edit_json(
+        s / "zarr.json", lambda m: m["attributes"].__setitem__("t_end", 999.0)), None),
+    "edited dtype": (lambda s: edit_json(
+        s / "behavior/zarr.json", lambda m: m.__setitem__("data_type", "int16")), None),
+    "edited variable attribute": (lambda s: edit_json(
+        s / "behavior/zarr.json", lambda m: m["attributes"].__setitem__("flag_meanings", "x")),
+        None),
+    "deleted coordinate": (lambda s: (s / "A/c/0").unlink(), None),
+}
+
+
+@pytest.mark.parametrize("kind", list(CORRUPTIONS))
+def test_every_corruption_is_detected_and_repaired(tmp_path, capsys, reference, kind):
+    damage, chunks = CORRUPTIONS[kind]
+    store = tmp_path / "s.zarr"
+    shutil.copytree(reference, store)
+    damage(store)
+    # verify: exit 3, every damaged chunk (or the metadata) named
+    rc, out, err = cli(["verify", store], capsys)
+    assert rc == 3 and "verify --repair" in err, (kind, rc, out, err)
+    if chunks is None:
+        assert "metadata" in out, out
+    else:
+        for i in chunks:
+            assert f"chunk {i}:" in out, (kind, out)
+    # every other reader: one line naming the damage and the repair command
+    for args in (["plot", store, "--out", tmp_path / "m.png"], ["ensemble", store, "--over", "A"]):
+        rc, _, err = cli(args, capsys)
+        one_line_error(rc, err)
+        assert "damaged" in err and "verify --repair" in err, (kind, err)
+        if chunks is not None:
+            assert f"chunk {chunks[0]}" in err
+    assert not (tmp_path / "m.png").exists()
+    # the same sweep again recomputes what is damaged, says which, and ends bitwise equal
+    rc, out, err = cli(["sweep", *GRID, "--store", store, "--json"], capsys)
+    assert rc == 0, (kind, err)
+    js = json.loads(out)
+    if chunks is not None:
+        assert js["computed"] == 4 * len(chunks), (kind, js)
+        for i in chunks:
+            assert f"chunk {i}:" in err and "recomputing" in err, (kind, err)
+    assert js["repaired"], js
+    same_store(store, reference)
+    rc, out, err = cli(["verify", store, "--json"], capsys)
+    assert rc == 0 and json.loads(out)["intact"], (kind, out, err)
+
+
+def test_verify_repair_needs_no_sweep_options(tmp_path, capsys, reference):
+    store = tmp_path / "s.zarr"
+    shutil.copytree(reference, store)
+    (store / "flags/c/0/0").unlink()
+    flip_byte(store / "maxima_X/c/3/0/0")
+    rc, out, err = cli(["verify", store, "--repair"], capsys)
+    assert rc == 0 and "chunk 0:" in out and "chunk 3:" in out and "8 trajectories recomputed" in out
+    same_store(store, reference)
+    assert cli(["verify", store], capsys)[0] == 0
+
+
+def test_every_object_carries_a_crc32c(reference):
+    for meta in reference.rglob("zarr.json"):
+        m = json.loads(meta.read_text())
+        if m.get("node_type") == "array":
+            assert m["codecs"][-1]["name"] == "crc32c", meta
+    from pilotwave.sweep.integrity import HASH_ATTR
+    assert len(json.loads((reference / "zarr.json").read_text())["attributes"][HASH_ATTR]) == 64
+
+
+# -- item 3: an unfinished store says so ------------------------------------------------------
+
+def test_an_unfinished_store_is_drawn_as_such(tmp_path, capsys, monkeypatch):
+    from pilotwave.plot import map_figure
+    from pilotwave.plot.style import NOT_COMPUTED_COLOR, NOT_COMPUTED_LABEL
+    from pilotwave.sweep import SweepInterrupted
+
+    store = tmp_path / "half.zarr"
+    written = []
+
+    def stop_after_two():
+        written.append(1)
+        if len(written) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(hooks, "after_chunk_written", stop_after_two)
+    with pytest.raises(SweepInterrupted):
+        run_sweep_report(grid_spec(), store, chunk_size=4, progress=False)
+    rc, out, err = cli(["plot", store, "--out", tmp_path / "half.png"], capsys)
+    assert rc in (0, None) and (tmp_path / "half.png").stat().st_size > 0
+    assert "unfinished: 2 of 6 chunks (33.3% of the points)" in err and "not computed" in err
+    fig = map_figure(open_store(store))
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert NOT_COMPUTED_LABEL in labels
+    mesh = next(c for c in ax.collections if c.get_gid() == "behavior")
+    from matplotlib.colors import to_rgba
+    assert mesh.get_cmap().get_bad().tolist() == list(to_rgba(NOT_COMPUTED_COLOR))
+    assert np.ma.getmaskarray(mesh.get_array()).sum() == N_POINTS - 8
+    rc, out, err = cli(["ensemble", store, "--over", "A", "--json"], capsys)
+    assert "2 of 6 chunks" in err
+    # a finished store draws no such entry and says nothing
+    rc, out, err = cli(["sweep", *GRID, "--store", store, "--json"], capsys)
+    assert rc == 0 and json.loads(out)["done_fraction"] == 1.0
+    fig = map_figure(open_store(store))
+    assert NOT_COMPUTED_LABEL not in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    rc, out, err = cli(["plot", store, "--out", tmp_path / "full.png"], capsys)
+    assert rc in (0, None) and "unfinished" not in err
+
+
+# -- item 7: the cluster, a full disk ------------------------------------------------------------
+
+def test_plain_tcp_to_another_machine_is_flagged():
+    from pilotwave.sweep.executors import insecure_address
+
+    assert insecure_address("tcp://10.0.0.5:8786") and insecure_address("tcp://login1:8786")
+    for safe in ("tcp://127.0.0.1:8786", "tcp://localhost:8786", "tls://10.0.0.5:8786",
+                 "tcp://[::1]:8786"):
+        assert not insecure_address(safe), safe
+
+
+def test_tls_certificates_are_checked_up_front(tmp_path, capsys):
+    rc, _, err = cli(["sweep", *GRID, "--store", tmp_path / "s.zarr", "--scheduler",
+                      "tls://10.0.0.5:8786", "--tls-ca-file", tmp_path / "nope.pem"], capsys)
+    one_line_error(rc, err)
+    assert "tls-ca-file" in err and not (tmp_path / "s.zarr").exists()
+
+
+def test_no_live_worker_is_said_and_stops_resumably(tmp_path, capsys, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    from pilotwave.sweep import ClusterOptions, SweepStopped
+    from pilotwave.sweep import executors
+
+    monkeypatch.setattr(executors, "NO_WORKER_WARN_S", 0.5)
+    store = tmp_path / "s.zarr"
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as lc, \
+            distributed.Client(lc) as client:
+        t0 = time.perf_counter()
+        with pytest.raises(SweepStopped) as exc:
+            run_sweep_report(grid_spec(), store, chunk_size=4, scheduler=client, progress=False,
+                             cluster=ClusterOptions(worker_timeout=2.0))
+        assert time.perf_counter() - t0 < 30
+    msg = str(exc.value)
+    assert "no live dask worker" in msg and "--worker-timeout 2" in msg
+    assert f"0 of {N_CHUNKS} chunks are in {store}: rerun the same command" in msg
+    assert "no live dask worker" in capsys.readouterr().err     # said while waiting
+
+
+def test_a_full_disk_names_the_store_and_how_to_resume(tmp_path, capsys, monkeypatch, reference):
+    import errno
+
+    from pilotwave.sweep.store import ZarrStore
+
+    real = ZarrStore.write
+    calls = []
+
+    def full(self, chunk, arrays):
+        calls.append(chunk.index)
+        if len(calls) > 2:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(self, chunk, arrays)
+
+    store = tmp_path / "s.zarr"
+    monkeypatch.setattr(ZarrStore, "write", full)
+    rc, _, err = cli(["sweep", *GRID, "--store", store], capsys)
+    one_line_error(rc, err, code=3)
+    assert "No space left on device" in err and str(store) in err
+    assert "2 of 6 chunks" in err and "rerun the same command to resume" in err
+    monkeypatch.setattr(ZarrStore, "write", real)
+    rc, out, err = cli(["sweep", *GRID, "--store", store, "--json"], capsys)
+    assert rc == 0 and json.loads(out)["computed"] == 16
+    same_store(store, reference)

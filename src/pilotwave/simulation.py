@@ -22,6 +22,7 @@ from .model import InitialCondition, Model, Params, get_model
 from .solvers import layout as L
 from .solvers.batch import integrate_batch
 from .solvers.dopri5 import integrate
+from .budget import check_step_budget, with_budget
 from .solvers.presets import SolverSettings, max_step_for, resolve_settings
 
 DEFAULT_T_END = 2000.0
@@ -127,16 +128,17 @@ def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
                rtol: float | None = None, atol: float | None = None,
                max_step: float | None = None, window: float = DEFAULT_WINDOW,
                lyapunov: bool = False, ring_size: int = DEFAULT_RING,
-               y0: np.ndarray | None = None) -> Trajectory:
+               y0: np.ndarray | None = None, max_steps: int | None = None) -> Trajectory:
     """Integrate one trajectory and keep samples and features (see ``simulate``).
 
     ``dt_out=None`` keeps no samples (features only). ``y0`` overrides the initial state.
+    ``max_steps``: the step budget; a budget that cannot reach ``t_end`` is refused up front.
     """
     model = get_model(model)
     if not isinstance(params, Params):
         raise ParameterError("params", params, "must be a pilotwave.model.Params")
     ic = as_ic(ic)
-    settings = resolve_settings(preset, rtol, atol, max_step)
+    settings = with_budget(resolve_settings(preset, rtol, atol, max_step), max_steps)
     t_end, dt, t_w = check_times(t_end, dt_out, window)
     if isinstance(ring_size, bool) or not isinstance(ring_size, (int, np.integer)) or ring_size < 0:
         raise ParameterError("ring_size", ring_size, "must be an integer >= 0")
@@ -147,6 +149,7 @@ def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
         if y.shape != (model.dim,) or not np.all(np.isfinite(y)):
             raise ParameterError("y0", y0, f"must be {model.dim} finite numbers")
     h_max = max_step_for(model, params, y, t_end, settings)
+    check_step_budget(t_end, h_max, settings)
     n_samples = int(math.floor(t_end / dt * (1.0 + 1e-12))) + 1 if dt > 0.0 else 0
     samples = np.full((n_samples, model.dim), np.nan)
     feats = np.zeros(L.N_FEATURES)

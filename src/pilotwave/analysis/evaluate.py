@@ -11,8 +11,9 @@ from ..errors import ParameterError, as_float_array
 from ..model import InitialCondition, Model, Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_RING, DEFAULT_T_END, DEFAULT_WINDOW, check_times, run_batch
 from ..solvers import layout as L
+from ..budget import check_step_budget
 from ..solvers.presets import SolverSettings, max_step_for, resolve_settings
-from .classify import Flag, Thresholds, classify
+from .classify import REASON_FLAGS, Flag, Thresholds, classify, failure_flags
 from .periodicity import period_test_batch, return_tolerance, wavelength_of
 
 SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
@@ -250,6 +251,7 @@ def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict
         f["drift_velocity"] = np.where(periodic, per[:, 2] / per[:, 1], f["mean_velocity"])
     f["x_range"] = f["x_max"] - f["x_min"]
     f["t_end"] = config.t_end
+    f["failure"] = failure_flags(F[:, L.STATUS], F[:, L.STEPS_ACCEPTED], res.final_state)
     beh, flags = classify(f, config.thresholds)
     out = {name: np.asarray(f[name]) for name in OUTPUTS if name in f}
     out["behavior"] = beh
@@ -276,6 +278,7 @@ def reclassify(ds, thresholds: Thresholds = Thresholds()) -> tuple[np.ndarray, n
         "status", "max_abs_X", "max_abs_X_early", "max_abs_X_late", "X_min", "X_max",
         "mean_velocity", "lyapunov", "n_maxima", "maxima_per_period", "x_shift_per_period",
         "t_final")}
+    f["failure"] = np.broadcast_to(ds["flags"].values, shape) & np.int16(REASON_FLAGS | Flag.unbounded)
     B = ds["B"].broadcast_like(ds["behavior"]).values if "B" in ds.coords else \
         np.full(shape, float(ds.attrs["B"]))
     f["wavelength"] = wavelength_of(B.ravel()).reshape(shape)
@@ -316,6 +319,7 @@ def classify_point(params: Params, ic: InitialCondition | str = "stationary",
         if ic.x0 is not None:
             pts["x0"] = np.array([ic.x0])
         pts["X0"] = np.array([ic.X0])
+    check_step_budget(cfg.t_end, float(prepare(pts, cfg)[3][0]), cfg.settings)
     out = evaluate_points(pts, cfg)
     res: dict[str, object] = {}
     for name in OUTPUTS:

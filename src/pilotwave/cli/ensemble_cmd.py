@@ -10,7 +10,7 @@ import typer
 
 from ..errors import ParameterError
 from .app import app, emit_json
-from .inputs import check_figure_path, open_sweep_store
+from .inputs import check_figure_path, open_sweep_store, warn_unfinished
 
 
 @app.command()
@@ -34,6 +34,7 @@ def ensemble(
     if plot is not None:
         check_figure_path("plot", plot)
     ds = open_sweep_store(store)
+    fraction = warn_unfinished(store, ds)
     summ = ensemble_summary(ds, over=over, fit_from=fit_from)
     rows = summ[["bounded_fraction", "alpha", "speed", "n_realisations"]].to_dataframe() \
         if summ["bounded_fraction"].ndim else None
@@ -45,7 +46,7 @@ def ensemble(
         plot.parent.mkdir(parents=True, exist_ok=True)
         save(fig, plot)
     if as_json:
-        emit_json({"over": over, "fit_from": fit_from,
+        emit_json({"over": over, "fit_from": fit_from, "done_fraction": fraction,
                    "coords": {d: summ[d].values.tolist() for d in summ["bounded_fraction"].dims},
                    **{k: summ[k].values.tolist() for k in
                       ("bounded_fraction", "alpha", "speed", "n_realisations")}})

@@ -98,6 +98,47 @@ def check_store_path(path: Path) -> Path:
     return path
 
 
+def check_intact(store: Path) -> None:
+    """The named error, with the repair command, when a sweep store fails verification (a
+    deleted, altered or moved chunk, or edited metadata: docs/sweeps.md, "Integrity")."""
+    from ..sweep.integrity import REPAIR_HINT, verify
+    from ..sweep.store import StoreError, store_kind
+
+    if store_kind(store) != "sweep":
+        return
+    try:
+        damage = verify(store)
+    except StoreError as exc:
+        raise ParameterError("store", str(store), str(exc)) from None
+    if damage:
+        raise ParameterError("store", str(store), f"is damaged: {damage.describe()}; repair it "
+                             f"with: {REPAIR_HINT} {store}")
+
+
+def done_fraction(ds: xr.Dataset) -> tuple[int, int, float]:
+    """(chunks done, chunks, fraction of the grid's points computed) of a sweep Dataset."""
+    import numpy as np
+
+    if "chunk_done" not in ds:
+        return 1, 1, 1.0
+    flags = np.asarray(ds["chunk_done"].values)
+    beh = np.asarray(ds["behavior"].values)
+    points = float(np.count_nonzero(beh >= 0)) / beh.size if beh.size else 1.0
+    return int(np.count_nonzero(flags == 1)), int(flags.size), points
+
+
+def warn_unfinished(store: Path, ds: xr.Dataset) -> float:
+    """Say on stderr how much of an unfinished store is computed; returns the point fraction."""
+    import sys
+
+    done, total, points = done_fraction(ds)
+    if done < total:
+        sys.stderr.write(f"pilotwave: warning: store {store} is unfinished: {done} of {total} "
+                         f"chunks ({100 * points:.1f}% of the points) computed; the rest is drawn "
+                         "as 'not computed' (rerun its sweep command to finish it)\n")
+    return points
+
+
 def open_sweep_store(store: Path) -> xr.Dataset:
     """The sweep Dataset of ``store`` (lazily), or the named error when it is missing or is not
     a readable pilotwave sweep store."""
@@ -105,6 +146,7 @@ def open_sweep_store(store: Path) -> xr.Dataset:
 
     if not store.exists():
         raise ParameterError("store", str(store), "does not exist")
+    check_intact(store)
     try:
         ds = open_sweep(store)
     except Exception as exc:  # not a Zarr store, or not a pilotwave sweep

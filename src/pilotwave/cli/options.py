@@ -22,6 +22,7 @@ Preset = Annotated[str, typer.Option("--preset", help="paper (ode45 defaults) | 
 Rtol = Annotated[Optional[float], typer.Option("--rtol", help="relative tolerance (overrides the preset)")]
 Atol = Annotated[Optional[float], typer.Option("--atol", help="absolute tolerance (overrides the preset)")]
 MaxStep = Annotated[Optional[float], typer.Option("--max-step", help="largest step size")]
+MaxSteps = Annotated[Optional[int], typer.Option("--max-steps", help="step budget per trajectory (default 5e7); a run that spends it is 'failed'")]
 Window = Annotated[float, typer.Option("--window", help="fraction of the run before the analysis window")]
 Json = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
 Lyapunov = Annotated[bool, typer.Option("--lyapunov/--no-lyapunov", help="compute the largest Lyapunov exponent (off: only for trajectories whose class needs it; the classes are the same)")]

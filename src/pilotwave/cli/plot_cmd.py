@@ -9,7 +9,7 @@ import typer
 
 from ..errors import ParameterError
 from .app import app
-from .inputs import check_figure_path, open_sweep_store
+from .inputs import check_figure_path, open_sweep_store, warn_unfinished
 
 KINDS = ("behavior", "velocity", "bifurcation")
 
@@ -28,6 +28,7 @@ def plot(
         raise ParameterError("kind", kind, f"must be one of {', '.join(KINDS)}")
     check_figure_path("out", out)
     ds = open_sweep_store(store)
+    warn_unfinished(store, ds)
     try:
         fig = map_figure(ds, kind=kind, **({"normalise": True} if normalise else {}))
     except ValueError as exc:

@@ -19,18 +19,22 @@ def simulate(
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
     preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
-    max_step: o.MaxStep = None,
+    max_step: o.MaxStep = None, max_steps: o.MaxSteps = None,
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
 ) -> None:
-    """Integrate one trajectory (paper eq. 3 or 9) and write samples or a figure."""
+    """Integrate one trajectory (paper eq. 3 or 9) and write samples or a figure.
+
+    Exits with code 3 (one line on stderr: the reason and the option to change) when the
+    integration fails before t_end."""
     from ..simulation import as_ic, trajectory
 
     check_outputs(out, overwrite, plot)
     params = o.params_from(sigma, r, A, B)
     model = o.model_spec(model, wave, modes, decay, disorder, seed)
     tr = trajectory(params, as_ic(ic, x0, X0, perturbation), model=model, t_end=t_end,
-                    dt_out=dt_out, preset=preset, rtol=rtol, atol=atol, max_step=max_step)
+                    dt_out=dt_out, preset=preset, rtol=rtol, atol=atol, max_step=max_step,
+                    max_steps=max_steps)
     ds = tr.to_dataset()
     write_outputs(ds, tr.model.variables, out, plot)
     summary = {
@@ -52,6 +56,30 @@ def simulate(
         typer.echo(f"{tr.model.description}: {summary['steps_accepted']} steps accepted, "
                    f"{summary['steps_rejected']} rejected in {tr.elapsed_s:.3f} s; final state "
                    + ", ".join(f"{v}={x:.6g}" for v, x in zip(tr.model.variables, tr.final_state)))
+    if summary["status"] != 0:
+        from ..analysis.classify import failure_flags
+
+        why = failure_flags([summary["status"]], [summary["steps_accepted"]], [tr.final_state])[0]
+        fail(why, tr.feature("t_final"), summary["steps_accepted"], tr.settings.max_steps)
+
+
+EXIT_FAILED = 3
+
+
+def fail(flags: int, t_final: float, steps: int, budget: int) -> None:
+    """The one-line exit-3 report of a failed integration (``Behavior.failed``), or nothing for
+    a run that diverged (|state| without bound: a result)."""
+    import sys
+
+    from ..analysis.classify import Flag, failure_reason
+
+    if int(flags) & Flag.unbounded:
+        return
+    what, option = failure_reason(int(flags))
+    budget_text = f" (budget {budget})" if int(flags) & Flag.step_budget else ""
+    sys.stderr.write(f"pilotwave: error: the integration failed: {what} at t = {t_final:.6g} "
+                     f"after {steps} steps{budget_text}; {option}\n")
+    raise typer.Exit(EXIT_FAILED)
 
 
 def check_outputs(out: Path | None, overwrite: bool, plot: Path | None) -> None:
@@ -92,13 +120,18 @@ def classify(
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
     perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
     preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
-    max_step: o.MaxStep = None, window: o.Window = 0.5, lyapunov: o.Lyapunov = True,
+    max_step: o.MaxStep = None, max_steps: o.MaxSteps = None, window: o.Window = 0.5,
+    lyapunov: o.Lyapunov = True,
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
 ) -> None:
-    """Classify the long-time behaviour of one trajectory (paper Sec. IV)."""
+    """Classify the long-time behaviour of one trajectory (paper Sec. IV).
+
+    Exits with code 3 (one line on stderr: the reason and the option to change) when the
+    integration fails before t_end (class 'failed')."""
     from ..analysis import RunConfig, classify_point
     from ..simulation import as_ic, trajectory
+    from ..budget import with_budget
     from ..solvers import resolve_settings
 
     check_outputs(out, overwrite, plot)
@@ -107,11 +140,12 @@ def classify(
     init = as_ic(ic, x0, X0, perturbation)
     cfg = RunConfig(model=model, ic=init.kind, perturbation=perturbation, t_end=t_end,
                     window=window, dt_out=dt_out,
-                    settings=resolve_settings(preset, rtol, atol, max_step), lyapunov=lyapunov)
+                    settings=with_budget(resolve_settings(preset, rtol, atol, max_step), max_steps),
+                    lyapunov=lyapunov)
     res = classify_point(params, init, cfg)
     if out is not None or plot is not None:
         tr = trajectory(params, init, model=model, t_end=t_end, dt_out=dt_out, preset=preset,
-                        rtol=rtol, atol=atol, max_step=max_step)
+                        rtol=rtol, atol=atol, max_step=max_step, max_steps=max_steps)
         write_outputs(tr.to_dataset(), tr.model.variables, out, plot)
     res["out"] = None if out is None else str(out)
     res["plot"] = None if plot is None else str(plot)
@@ -126,3 +160,8 @@ def classify(
                       f"{res['wavelengths_per_period']:+.0f} wavelengths)"
                       if res['maxima_per_period'] else "aperiodic")
                    + (f"  flags: {', '.join(res['flags'])}" if res['flags'] else ""))
+    if res["behavior"] == "failed":
+        from ..analysis.classify import Flag
+
+        bits = sum(int(Flag[n]) for n in res["flags"])
+        fail(bits, float(res["t_final"]), int(res["steps_accepted"]), cfg.settings.max_steps)

@@ -29,19 +29,25 @@ def sweep(
     t_end: o.TEnd = DEFAULT_T_END, dt_out: o.DtOut = DEFAULT_DT_OUT,
     window: o.Window = DEFAULT_WINDOW, preset: o.Preset = "default",
     rtol: o.Rtol = None, atol: o.Atol = None, max_step: o.MaxStep = None,
+    max_steps: o.MaxSteps = None,
     lyapunov: o.Lyapunov = True, early_exit: o.EarlyExit = False,
     chunk_size: Annotated[Optional[int], typer.Option("--chunk-size", help="Points per chunk (default 1024; a resumed store keeps its own).")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="local:N (a LocalCluster of N processes) or a dask address tcp://HOST:PORT; default: this machine's cores.")] = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a pilotwave store that holds another sweep (never anything else).")] = False,
     wait: Annotated[bool, typer.Option("--wait", help="If another process is writing the store, wait for it instead of refusing.")] = False,
     max_points: Annotated[Optional[int], typer.Option("--max-points", help="Allow a grid of up to this many points (default limit 10^8).")] = None,
+    tls_ca_file: Annotated[Optional[str], typer.Option("--tls-ca-file", help="tls:// scheduler: the CA certificate (PEM) the cluster's certificates are signed with.")] = None,
+    tls_cert: Annotated[Optional[str], typer.Option("--tls-cert", help="tls:// scheduler: this client's certificate (PEM).")] = None,
+    tls_key: Annotated[Optional[str], typer.Option("--tls-key", help="tls:// scheduler: this client's private key (PEM).")] = None,
+    worker_timeout: Annotated[Optional[float], typer.Option("--worker-timeout", help="Stop (resumably) after this many seconds with no live dask worker.")] = None,
     as_json: o.Json = False,
 ) -> None:
     """Classify every point of a grid over 1 to 3 of (A, B, sigma, r, x0, X0, seed, strength).
 
     Rerunning the same command resumes an interrupted sweep (only missing chunks are computed).
     """
-    from ..sweep import SweepInterrupted, make_spec, run_sweep_report
+    from ..errors import check_range
+    from ..sweep import ClusterOptions, SweepInterrupted, SweepStopped, make_spec, run_sweep_report
     from .inputs import check_store_path
 
     check_store_path(Path(store))
@@ -54,16 +60,28 @@ def sweep(
     model = o.model_spec(model, wave, modes, decay, disorder, seed)
     spec = make_spec(vary, sigma=sigma, r=r, A=A, B=B, x0=x0, X0=X0, model=model, ic=ic,
                      perturbation=perturbation, t_end=t_end, window=window, dt_out=dt_out,
-                     preset=preset, rtol=rtol, atol=atol, max_step=max_step, lyapunov=lyapunov,
+                     preset=preset, rtol=rtol, atol=atol, max_step=max_step, max_steps=max_steps, lyapunov=lyapunov,
                      early_exit=early_exit)
+    if worker_timeout is not None:
+        check_range("worker-timeout", worker_timeout, gt=0.0)
+    cluster = ClusterOptions(tls_ca_file, tls_cert, tls_key, worker_timeout)
+    cluster.security()  # the certificate files, checked before anything starts
     try:
         report = run_sweep_report(spec, store, chunk_size=chunk_size, scheduler=scheduler,
                                   progress=not as_json, overwrite=overwrite, wait=wait,
-                                  max_points=max_points)
+                                  max_points=max_points, cluster=cluster)
     except SweepInterrupted as exc:
         sys.stderr.write(f"pilotwave: interrupted with {exc.chunks_done} of {exc.n_chunks} chunks "
                          f"in {store}; rerun the same command to resume\n")
         raise typer.Exit(130) from None
+    except SweepStopped as exc:
+        sys.stderr.write(f"pilotwave: error: {exc}\n")
+        raise typer.Exit(3) from None
+    failed = report.counts.get("failed", 0)
+    if failed:
+        sys.stderr.write(f"pilotwave: warning: {failed} of {report.trajectories} trajectories "
+                         "failed (class 'failed', the reason in their flags: "
+                         "pilotwave.analysis.flag_names)\n")
     if as_json:
         emit_json(report.to_json())
         return

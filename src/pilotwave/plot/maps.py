@@ -25,8 +25,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
-from .style import (behavior_cmap, behavior_handles, ic_kind, new_figure, param_text,
-                    root_figure, styled, symbol)
+from .style import (behavior_cmap, behavior_handles, ic_kind, new_figure, not_computed_handle,
+                    param_text, root_figure, styled, symbol)
 
 SWEPT = ("A", "B", "sigma", "r", "x0", "X0")
 PARAMS = ("A", "B", "sigma", "r")
@@ -176,6 +176,11 @@ def behavior_codes(da: xr.DataArray) -> np.ma.MaskedArray:
     flags = da.attrs.get("flag_values")
     allowed = np.asarray(flags if flags is not None else [b.value for b in Behavior], dtype=float)
     return np.ma.masked_array(vals, mask=~np.isin(vals, allowed))
+
+
+def missing_handles(codes: np.ma.MaskedArray) -> list[Any]:
+    """The "not computed" legend entry when some cells have no class yet."""
+    return [not_computed_handle()] if np.ma.getmaskarray(codes).any() else []
 
 
 def speed(ds: xr.Dataset, variable: str, normalise: bool) -> xr.DataArray:
@@ -366,7 +371,7 @@ def behavior_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
     ax.set_xlabel(symbol(x))
     ax.set_ylabel(symbol(y))
     if legend:
-        _outside_legend(ax, behavior_handles(codes.compressed()) + extra)
+        _outside_legend(ax, behavior_handles(codes.compressed()) + missing_handles(codes) + extra)
     if title:
         ax.set_title(fixed_text(sub, (x, y)))
     return fig
@@ -490,7 +495,7 @@ def behavior_strip(ds: xr.Dataset, axes: tuple[Axes, Axes] | None = None, *,
                         v, color="k", ls="-", lw=1.0, gid="free_walker",
                         label=r"$\pm\sqrt{r-1}$" if not any(
                             e.get_gid() == "free_walker" for e in extra) else None))
-    handles = behavior_handles(codes.compressed()) + [e for e in extra if e.get_label()
+    handles = behavior_handles(codes.compressed()) + missing_handles(codes) + [e for e in extra if e.get_label()
                                                       and not e.get_label().startswith("_")]
     _outside_legend(curve_ax, handles)
     if title:

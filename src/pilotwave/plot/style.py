@@ -35,6 +35,7 @@ BEHAVIOR_LABELS: dict[Behavior, str] = {
     Behavior.runaway: "runaway",
     Behavior.irregular: "irregular",
     Behavior.diverged: "diverged",
+    Behavior.failed: "failed",
 }
 
 STYLE: dict[str, Any] = {
@@ -105,11 +106,21 @@ def close(fig: Figure) -> None:
 # behaviour colours
 
 
+NOT_COMPUTED_COLOR = "#d9d9d9"   # light grey: cells of an unfinished store (no class yet)
+NOT_COMPUTED_LABEL = "not computed"
+
+
+def not_computed_handle() -> Patch:
+    """The legend patch of the cells not computed yet (an unfinished store)."""
+    return Patch(facecolor=NOT_COMPUTED_COLOR, edgecolor="none", label=NOT_COMPUTED_LABEL)
+
+
 def behavior_cmap() -> tuple[ListedColormap, BoundaryNorm]:
-    """Colormap and norm mapping each class code to its paper colour."""
+    """Colormap and norm mapping each class code to its paper colour (cells not computed
+    yet: ``NOT_COMPUTED_COLOR``)."""
     codes = [b.value for b in Behavior]
     cmap = ListedColormap([COLORS[b] for b in Behavior], name="pilotwave_behavior")
-    cmap = cmap.with_extremes(bad=(1.0, 1.0, 1.0, 0.0))   # uncomputed cells: transparent
+    cmap = cmap.with_extremes(bad=NOT_COMPUTED_COLOR)
     norm = BoundaryNorm(np.arange(min(codes) - 0.5, max(codes) + 1.0), cmap.N)
     return cmap, norm
 
@@ -117,7 +128,7 @@ def behavior_cmap() -> tuple[ListedColormap, BoundaryNorm]:
 def behavior_handles(codes: np.ndarray | None = None) -> list[Patch]:
     """Legend patches for the classes present in ``codes`` (all four paper classes if None)."""
     if codes is None:
-        present = [b for b in Behavior if b is not Behavior.diverged]
+        present = [b for b in Behavior if b not in (Behavior.diverged, Behavior.failed)]
     else:
         values = set(int(c) for c in np.unique(np.asarray(codes)[np.isfinite(codes)]))
         present = [b for b in Behavior if b.value in values]

@@ -13,11 +13,13 @@ planner), ``store`` (the Zarr v3 store through xarray, spec checks, resume), ``e
 
 from .executors import compute_chunk, parse_scheduler
 from .plan import DEFAULT_CHUNK_SIZE, Chunk, ChunkPlan, chunk_shape_for
-from .run import SweepInterrupted, SweepReport, run_sweep, run_sweep_report
+from .executors import ClusterOptions
+from .lock import StoreBusyError
+from .run import SweepInterrupted, SweepReport, SweepStopped, run_sweep, run_sweep_report
 from .spec import Axis, SweepSpec, as_axis, linspace_axis, make_spec, parse_vary, values_axis
 from .store import CREATED_ATTR, SpecMismatchError, StoreError, open_store
 
-__all__ = ["Axis", "CREATED_ATTR", "Chunk", "ChunkPlan", "DEFAULT_CHUNK_SIZE", "SpecMismatchError",
+__all__ = ["Axis", "CREATED_ATTR", "ClusterOptions", "StoreBusyError", "SweepStopped", "Chunk", "ChunkPlan", "DEFAULT_CHUNK_SIZE", "SpecMismatchError",
            "StoreError", "SweepInterrupted", "SweepReport", "SweepSpec", "as_axis",
            "chunk_shape_for", "compute_chunk", "linspace_axis", "make_spec", "open_store",
            "parse_scheduler", "parse_vary", "run_sweep", "run_sweep_report", "values_axis"]

@@ -56,6 +56,8 @@ from .spec import SweepSpec
 from .store import STORED, stored_dtype
 
 DEFAULT_RETRIES = 3
+NO_WORKER_WARN_S = 30.0  # say so when no worker has been alive for this long
+LOOPBACK = ("localhost", "127.", "[::1]", "::1")
 POINTS_PER_THREAD = 64   # local executor: least trajectories per numba thread in one kernel call
 WORKER_THREADS_ENV = "PILOTWAVE_NUMBA_THREADS"
 
@@ -110,11 +112,48 @@ def parse_scheduler(scheduler: object) -> tuple[str, Any]:
                          "distributed.Client")
 
 
-def make_executor(scheduler: object):
+class NoWorkersError(RuntimeError):
+    """No live dask worker for ``--worker-timeout`` seconds (the sweep stops; it resumes)."""
+
+
+@dataclass(frozen=True)
+class ClusterOptions:
+    """How to reach a dask cluster: TLS certificates (``tls://`` addresses) and how long to
+    wait with no live worker before stopping (None: wait for ever, saying so every 30 s)."""
+
+    tls_ca_file: str | None = None
+    tls_cert: str | None = None
+    tls_key: str | None = None
+    worker_timeout: float | None = None
+
+    def security(self):
+        """A ``distributed.security.Security`` for the certificates given, else None."""
+        if not (self.tls_ca_file or self.tls_cert or self.tls_key):
+            return None
+        for name in ("tls_ca_file", "tls_cert", "tls_key"):
+            value = getattr(self, name)
+            if value is None or not os.path.isfile(value):
+                raise ParameterError(name.replace("_", "-"), value, "must name a readable PEM "
+                                     "file (give --tls-ca-file, --tls-cert and --tls-key)")
+        from distributed.security import Security
+
+        return Security(tls_ca_file=self.tls_ca_file, tls_client_cert=self.tls_cert,
+                        tls_client_key=self.tls_key, require_encryption=True)
+
+
+def insecure_address(address: str) -> bool:
+    """True for a plain ``tcp://`` address that is not this machine's loopback."""
+    if not address.startswith("tcp://"):
+        return False
+    host = address[len("tcp://"):]
+    return not host.startswith(LOOPBACK)
+
+
+def make_executor(scheduler: object, cluster: ClusterOptions | None = None):
     kind, arg = parse_scheduler(scheduler)
     if kind == "local":
         return LocalExecutor()
-    return DaskExecutor(kind, arg)
+    return DaskExecutor(kind, arg, cluster=cluster or ClusterOptions())
 
 
 class LocalExecutor:
@@ -169,13 +208,15 @@ class LocalExecutor:
 class DaskExecutor:
     """Chunks as dask.distributed tasks; results come back to the single writer."""
 
-    def __init__(self, kind: str, arg: Any, retries: int = DEFAULT_RETRIES) -> None:
+    def __init__(self, kind: str, arg: Any, retries: int = DEFAULT_RETRIES,
+                 cluster: ClusterOptions | None = None) -> None:
         try:
             from distributed import Client, LocalCluster
         except ImportError:
             raise ParameterError("scheduler", arg, "needs dask.distributed: "
                                  "pip install 'pilotwave[distributed]'") from None
         self.retries = retries
+        self.options = cluster or ClusterOptions()
         self.cluster = None
         self._own_client = True
         self.token = uuid.uuid4().hex[:8]
@@ -187,8 +228,15 @@ class DaskExecutor:
             self.client = Client(self.cluster)
             self.name = f"local:{arg}"
         elif kind == "address":
+            if insecure_address(arg):
+                import sys
+
+                sys.stderr.write(f"pilotwave: warning: {arg} is plain TCP to another machine: a "
+                                 "dask scheduler runs any code its clients send, and anyone who "
+                                 "can reach it can send some; use tls:// with --tls-ca-file/"
+                                 "--tls-cert/--tls-key or an SSH tunnel (docs/sweeps.md)\n")
             try:
-                self.client = Client(arg, timeout="30s")
+                self.client = Client(arg, timeout="30s", security=self.options.security())
             except (OSError, TimeoutError) as exc:
                 raise ParameterError("scheduler", arg, f"cannot connect to the dask scheduler "
                                      f"({exc})") from None
@@ -251,17 +299,31 @@ class DaskExecutor:
         window = self.window()
         while len(pending) < window and submit_one():
             pass
+        watch = WorkerWatch(self, self.options.worker_timeout)
         try:
-            for fut, (arrays, compute_s) in done_queue:
-                chunk, _ = pending.pop(fut.key)
-                fut.release()
-                yield ChunkResult(chunk, arrays, compute_s)
+            while pending:
+                batch = done_queue.next_batch(block=False)
+                if not batch:
+                    watch.check()
+                    time.sleep(0.05)
+                    continue
+                for fut, (arrays, compute_s) in batch:
+                    chunk, _ = pending.pop(fut.key)
+                    fut.release()
+                    yield ChunkResult(chunk, arrays, compute_s)
                 window = self.window()
                 while len(pending) < window and submit_one():
                     pass
         finally:
             for _, fut in pending.values():
                 fut.cancel()
+
+    def live_threads(self) -> int:
+        """Worker threads the scheduler knows now (0 when it is unreachable)."""
+        try:
+            return int(sum(self.client.nthreads().values()))
+        except Exception:  # noqa: BLE001
+            return 0
 
     def close(self) -> None:
         with contextlib.suppress(Exception):
@@ -270,6 +332,38 @@ class DaskExecutor:
         if self.cluster is not None:
             with contextlib.suppress(Exception):
                 self.cluster.close()
+
+
+class WorkerWatch:
+    """While results are awaited: say so on stderr after ``NO_WORKER_WARN_S`` s with no live
+    worker (and every such period after), and raise ``NoWorkersError`` after ``timeout`` s."""
+
+    POLL_S = 1.0
+
+    def __init__(self, executor: DaskExecutor, timeout: float | None) -> None:
+        self.executor, self.timeout = executor, timeout
+        self.last_alive = self.last_poll = time.monotonic()
+        self.warned_at = 0.0
+
+    def check(self) -> None:
+        now = time.monotonic()
+        if now - self.last_poll < self.POLL_S:
+            return
+        self.last_poll = now
+        if self.executor.live_threads() > 0:
+            self.last_alive, self.warned_at = now, 0.0
+            return
+        idle = now - self.last_alive
+        if self.timeout is not None and idle >= self.timeout:
+            raise NoWorkersError(f"no live dask worker at {self.executor.name} for {idle:.0f} s "
+                                 f"(--worker-timeout {self.timeout:g})")
+        if idle >= NO_WORKER_WARN_S and idle - self.warned_at >= NO_WORKER_WARN_S:
+            import sys
+
+            self.warned_at = idle
+            sys.stderr.write(f"pilotwave: warning: no live dask worker at {self.executor.name} "
+                             f"for {idle:.0f} s; waiting (start workers, or stop with Ctrl-C and "
+                             "resume later; --worker-timeout stops by itself)\n")
 
 
 # -- worker side ---------------------------------------------------------------------------

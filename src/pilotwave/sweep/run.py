@@ -11,17 +11,17 @@ lazily from the store.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 import xarray as xr
 
 from ..analysis import Behavior
 from ..errors import ParameterError
 from . import hooks
-from .executors import make_executor, parse_scheduler
+from .executors import ClusterOptions, NoWorkersError, make_executor, parse_scheduler
 from .plan import DEFAULT_CHUNK_SIZE, ChunkPlan, check_chunk_size, check_size
 from .progress import make_progress
 from .spec import SweepSpec
@@ -33,6 +33,18 @@ class SweepInterrupted(KeyboardInterrupt):
 
     def __init__(self, store: str | None, chunks_done: int, n_chunks: int) -> None:
         super().__init__(f"{chunks_done} of {n_chunks} chunks done")
+        self.store, self.chunks_done, self.n_chunks = store, chunks_done, n_chunks
+
+
+class SweepStopped(RuntimeError):
+    """The sweep stopped before its end for a reason outside it (no live dask worker for
+    ``--worker-timeout`` seconds, a full disk); the store is consistent: the same command
+    resumes it. The CLI prints the message and exits with code 3."""
+
+    def __init__(self, message: str, store: str | None, chunks_done: int, n_chunks: int) -> None:
+        where = "" if store is None else (f"; {chunks_done} of {n_chunks} chunks are in {store}: "
+                                          "rerun the same command to resume")
+        super().__init__(message + where)
         self.store, self.chunks_done, self.n_chunks = store, chunks_done, n_chunks
 
 
@@ -56,6 +68,7 @@ class SweepReport:
     warmup_s: float
     scheduler: str
     counts: dict[str, int] = field(default_factory=dict)
+    damage: Any = None       # integrity.Damage: what a resume found damaged (and recomputed)
 
     def to_json(self) -> dict[str, Any]:
         """The ``pilotwave sweep --json`` object (DESIGN Sec. 6)."""
@@ -69,12 +82,16 @@ class SweepReport:
             "chunks_resumed": self.chunks_resumed, "chunk_size": self.dataset.attrs["chunk_size"],
             "scheduler": self.scheduler, "wall_s": self.wall_s, "write_s": self.write_s,
             "warmup_s": self.warmup_s,
+            "repaired": [] if self.damage is None else self.damage.lines(),
+            "done_fraction": (self.chunks_resumed + self.chunks_computed) / self.chunks
+            if self.chunks else 1.0,
         }
 
 
 def run_sweep(spec: SweepSpec, store: str | os.PathLike | None = None, chunk_size: int | None = None,
               scheduler: object = None, progress: bool = True, overwrite: bool = False,
-              wait: bool = False, max_points: int | None = None) -> xr.Dataset:
+              wait: bool = False, max_points: int | None = None,
+              cluster: ClusterOptions | None = None) -> xr.Dataset:
     """Run (or resume) a sweep and return it as an xarray Dataset.
 
     ``store``: path of a Zarr v3 store (created, or resumed when it holds the same sweep;
@@ -85,17 +102,19 @@ def run_sweep(spec: SweepSpec, store: str | os.PathLike | None = None, chunk_siz
     Dataset is opened lazily from the store. One process writes a store at a time: another
     writer raises ``StoreBusyError`` at once, or with ``wait`` waits for the lock. A grid above
     ``plan.MAX_POINTS`` points (or whose plan needs more than ~1 GB) is refused unless
-    ``max_points`` allows it.
+    ``max_points`` allows it. ``cluster``: TLS certificates and the worker timeout of a dask
+    cluster (``executors.ClusterOptions``).
     """
     return run_sweep_report(spec, store, chunk_size=chunk_size, scheduler=scheduler,
                             progress=progress, overwrite=overwrite, wait=wait,
-                            max_points=max_points).dataset
+                            max_points=max_points, cluster=cluster).dataset
 
 
 def run_sweep_report(spec: SweepSpec, store: str | os.PathLike | None = None,
                      chunk_size: int | None = None, scheduler: object = None,
                      progress: bool = True, overwrite: bool = False, wait: bool = False,
-                     max_points: int | None = None) -> SweepReport:
+                     max_points: int | None = None,
+                     cluster: ClusterOptions | None = None) -> SweepReport:
     """``run_sweep`` returning the dataset plus what was done (``SweepReport``)."""
     t_start = time.perf_counter()
     if not isinstance(spec, SweepSpec):
@@ -111,15 +130,20 @@ def run_sweep_report(spec: SweepSpec, store: str | os.PathLike | None = None,
         target = ZarrStore.open(store, spec, chunk_size, DEFAULT_CHUNK_SIZE, overwrite=overwrite,
                                 wait=wait)
     try:
-        return _run(spec, store, target, scheduler, progress, t_start)
+        return _run(spec, store, target, scheduler, progress, t_start, cluster)
     finally:
         target.close()
 
 
 def _run(spec: SweepSpec, store: str | os.PathLike | None, target: MemoryStore | ZarrStore,
-         scheduler: object, progress: bool, t_start: float) -> SweepReport:
+         scheduler: object, progress: bool, t_start: float,
+         cluster: ClusterOptions | None = None) -> SweepReport:
     """Compute the chunks of ``target`` that are not done, writing each (the one writer)."""
     plan = target.plan
+    where = None if store is None else os.fspath(store)
+    if target.damage:
+        for line in target.damage.lines():
+            sys.stderr.write(f"pilotwave: {store}: {line}; recomputing\n")
     n_resumed, already = done_summary(target)
     computed = chunks_computed = 0
     compute_s = write_s = warmup_s = 0.0
@@ -129,7 +153,7 @@ def _run(spec: SweepSpec, store: str | os.PathLike | None, target: MemoryStore |
     try:
         with make_progress(progress, spec.size, already) as bar:
             if n_resumed < plan.n_chunks:
-                executor = make_executor(scheduler)
+                executor = make_executor(scheduler, cluster)
                 name = executor.name
                 t0 = time.perf_counter()
                 executor.warm_up(spec)
@@ -137,7 +161,12 @@ def _run(spec: SweepSpec, store: str | os.PathLike | None, target: MemoryStore |
                 t_phase = time.perf_counter()
                 for res in executor.map(todo_chunks(target), spec):
                     t1 = time.perf_counter()
-                    target.write(res.chunk, res.arrays)
+                    try:
+                        target.write(res.chunk, res.arrays)
+                    except OSError as exc:
+                        raise SweepStopped(f"cannot write chunk {res.chunk.index} to the store: "
+                                           f"{exc.strerror or exc}", where,
+                                           done_summary(target)[0], plan.n_chunks) from None
                     write_s += time.perf_counter() - t1
                     compute_s += res.compute_s
                     computed += res.chunk.size
@@ -145,6 +174,8 @@ def _run(spec: SweepSpec, store: str | os.PathLike | None, target: MemoryStore |
                     bar.advance(res.chunk.size)
                     hooks.after_chunk_written()
                 phase_s = time.perf_counter() - t_phase
+    except NoWorkersError as exc:
+        raise SweepStopped(str(exc), where, done_summary(target)[0], plan.n_chunks) from None
     except KeyboardInterrupt:
         n_done = done_summary(target)[0]
         raise SweepInterrupted(None if store is None else os.fspath(store), n_done,
@@ -160,4 +191,4 @@ def _run(spec: SweepSpec, store: str | os.PathLike | None, target: MemoryStore |
         chunks_computed=chunks_computed, chunks_resumed=n_resumed,
         elapsed_s=elapsed, wall_s=time.perf_counter() - t_start, write_s=write_s,
         warmup_s=warmup_s, scheduler=name,
-        counts={b.name: int(counts[b.value]) for b in Behavior})
+        counts={b.name: int(counts[b.value]) for b in Behavior}, damage=target.damage)

@@ -25,6 +25,7 @@ from ..analysis.evaluate import point_ic, prepare
 from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from ..model import Params, get_model
 from ..simulation import DEFAULT_DT_OUT, DEFAULT_T_END, DEFAULT_WINDOW
+from ..budget import check_step_budget, with_budget
 from ..solvers.presets import resolve_settings
 
 SPEC_FORMAT = "pilotwave.sweep/1"
@@ -273,7 +274,8 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
               window: float = DEFAULT_WINDOW, dt_out: float = DEFAULT_DT_OUT,
               preset: str = "default", rtol: float | None = None, atol: float | None = None,
               lyapunov: bool = True, thresholds: Thresholds | None = None,
-              early_exit: bool = False, max_step: float | None = None) -> SweepSpec:
+              early_exit: bool = False, max_step: float | None = None,
+              max_steps: int | None = None) -> SweepSpec:
     """Build and fully validate a sweep specification.
 
     ``vary``: a list of ``--vary`` strings (``"A=0:2:201"``, ``"B=1,2,3"``) or ``Axis`` objects,
@@ -319,7 +321,7 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
     if ic == "custom" and "X0" not in seen and "X0" not in fixed:
         raise ParameterError("X0", None, "is required with --ic custom: give --X0 VALUE or --vary X0=...")
 
-    settings = resolve_settings(preset, rtol, atol, max_step)
+    settings = with_budget(resolve_settings(preset, rtol, atol, max_step), max_steps)
     # floats throughout, so that the canonical JSON does not depend on 300 vs 300.0
     config = RunConfig(model=model, ic=ic, perturbation=check_finite("perturbation", perturbation),
                        t_end=check_finite("t_end", t_end), window=check_finite("window", window),
@@ -351,7 +353,9 @@ def check_points(spec: SweepSpec) -> None:
     pts = {a.name: np.array([c[i] for c in corners]) for i, a in enumerate(spec.axes)}
     for k, v in spec.fixed.items():
         pts[k] = np.full(len(corners), v)
-    prepare(pts, spec.config)
+    H = prepare(pts, spec.config)[3]
+    # the step budget at the corners (an estimate for the grid: the cap varies with the point)
+    check_step_budget(spec.config.t_end, float(np.min(H)), spec.config.settings)
     # a seed is an integer: not a bound, so every value of a seed axis is checked (prepare has
     # already refused seed/strength axes on a model without disorder)
     from ..model.disorder import check_seed
