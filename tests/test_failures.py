@@ -37,6 +37,7 @@ def features(status, steps, final):
     f = {k: np.full(n, 0.5) for k in ("max_abs_X", "max_abs_X_early", "max_abs_X_late", "X_min",
                                        "X_max", "mean_velocity", "lyapunov", "x_shift_per_period",
                                        "x_window_start", "x_final")}
+    f["mean_velocity"] = np.zeros(n)            # a back-and-forth orbit when it ran to t_end
     f.update(status=np.array(status), n_maxima=np.full(n, 10), maxima_per_period=np.ones(n, int),
              wavelength=np.full(n, 1.0))
     f["failure"] = failure_flags(np.array(status), np.array(steps), np.array(final))
