@@ -8,6 +8,9 @@ of the Zarr v3 specification, and region writes never touch metadata):
   with CF ``flag_values``/``flag_meanings``; ``flags`` int16; ``status`` int8; counts int64;
   the rest float64) and ``maxima_X`` with an extra dimension ``maximum`` (16);
 * ``chunk_done`` (int8, dimension ``chunk``): 1 once chunk ``i`` of the plan is written;
+* ``chunk_digest`` (int64, dimension ``chunk``): chunk ``i``'s digest, written before its flag
+  (``integrity.py``; every array's codecs end with a CRC-32C, and ``spec_sha256`` hashes the
+  root attributes);
 * attributes: the fixed parameters (``sigma``, ``r``, ``A``, ``B``, ``x0``/``X0`` when fixed),
   ``swept``, ``spec`` (canonical JSON), ``RunConfig.as_attrs()``, ``pilotwave_version``,
   ``created`` (UTC, ISO 8601) and the chunk layout.
@@ -20,7 +23,10 @@ which writes metadata and coordinates only; each chunk is then written into its 
 bytes of ``to_zarr(region=...)``, see ``ZarrStore.write``) and only afterwards its
 ``chunk_done`` flag. Zarr's local store writes
 every object atomically (temporary file + rename), so a killed writer leaves complete objects
-plus, at worst, stray ``*.partial`` files, which a resume deletes. Metadata, including
+plus, at worst, stray ``*.partial`` files, which a resume deletes. One process writes a store at
+a time (``lock.py``: the lock is taken before the store is created, resumed, repaired or
+replaced, and held until ``close``). A resume verifies the store and repairs what is damaged
+(``integrity.verify``). Metadata, including
 ``created``, is written once at creation and never again: a resumed store is byte-for-byte the
 store an uninterrupted run of the same command would have written at the same creation time.
 """
