@@ -102,10 +102,10 @@ def check_intact(store: Path) -> None:
     """The named error, with the repair command, when a sweep store fails verification (a
     deleted, altered or moved chunk, or edited metadata: docs/sweeps.md, "Integrity")."""
     from ..sweep.integrity import REPAIR_HINT, verify
-    from ..sweep.store import StoreError, store_kind
+    from ..sweep.store import STORE_FORMAT, StoreError, group_attrs, store_kind
 
-    if store_kind(store) != "sweep":
-        return
+    if store_kind(store) != "sweep" or group_attrs(store).get("pilotwave_format") != STORE_FORMAT:
+        return   # a store of an earlier format has no digests: read as it is
     try:
         damage = verify(store)
     except StoreError as exc:
