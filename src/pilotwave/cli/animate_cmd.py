@@ -27,12 +27,14 @@ def animate(
     from ..errors import ParameterError
     from ..model import get_model
     from ..plot.animate import animate as run
+    from ..plot.animate import check_frames
     from ..simulation import as_ic, simulate
     from ..sweep.progress import COMPILING, on_compile
 
     if get_model(model).name != "full":
         raise ParameterError("model", model, "animate draws the wave field h(x, t), which only the "
                              "full model's state (x, X, Y, Z) determines")
+    check_frames(frames, fps)
     params = o.params_from(sigma, r, A, B)
     with on_compile(lambda: _say(f"{COMPILING}; later runs load them from the disk cache"),
                     lambda s: _say(f"kernels compiled in {s:.0f} s")):
