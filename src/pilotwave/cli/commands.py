@@ -7,3 +7,4 @@ from . import sweep_cmd  # noqa: F401
 from . import reproduce_cmd  # noqa: F401
 from . import animate_cmd  # noqa: F401
 from . import ensemble_cmd  # noqa: F401
+from . import continue_cmd  # noqa: F401

@@ -1,0 +1,100 @@
+"""The continuation diagram: branches (stable solid, unstable dashed) and special points over
+a brute-force bifurcation diagram of the same transect (docs/continuation.md)."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..plot.style import fmt, new_figure, save, styled, symbol
+from .store import open_branches
+
+MARKERS = {"hopf": ("s", "tab:red"), "fold": ("^", "tab:orange"),
+           "period-doubling": ("o", "tab:purple"), "neimark-sacker": ("D", "tab:green")}
+BRANCH_COLORS = ("black", "tab:blue", "tab:brown", "tab:cyan", "tab:olive", "tab:pink")
+
+
+def brute_force(attrs: dict, n: int) -> dict[str, np.ndarray]:
+    """The existing sweep's maxima of X and periods on ``n`` points of the transect (paper set-up
+    t_end = 2000, initial condition of the store's run)."""
+    from ..analysis import RunConfig, evaluate_points
+
+    vary = attrs["vary"]
+    lo, hi = attrs["range"]
+    values = np.linspace(lo, hi, n)
+    pts = {k: np.full(n, float(attrs[k])) for k in ("sigma", "r", "A", "B")}
+    pts[vary] = values
+    ic = attrs.get("initial_condition", "stationary")
+    cfg = RunConfig(model=attrs["model"], ic="stationary" if ic == "none" else ic,
+                    lyapunov=False, early_exit=True)
+    out = evaluate_points(pts, cfg)
+    return {"value": values, "maxima_X": out["maxima_X"], "period": out["period"]}
+
+
+def _runs(stable: np.ndarray) -> list[tuple[int, int, bool]]:
+    """Index ranges [i, j] (inclusive, overlapping by one point) of constant stability."""
+    out, i = [], 0
+    for j in range(1, len(stable) + 1):
+        if j == len(stable) or stable[j] != stable[i]:
+            out.append((i, min(j, len(stable) - 1), bool(stable[i])))
+            i = j
+    return out
+
+
+@styled
+def continuation_diagram(path: str | os.PathLike, brute: dict[str, np.ndarray] | None = None
+                         ) -> Figure:
+    attrs, branches, special = open_branches(path)
+    vary = attrs["vary"]
+    fig = new_figure(7.0, 6.0)
+    ax, axT = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    if brute is not None:
+        v = np.repeat(brute["value"][:, None], brute["maxima_X"].shape[1], axis=1)
+        ax.plot(v.ravel(), brute["maxima_X"].ravel(), ",", color="0.55", rasterized=True)
+        ax.plot([], [], ".", color="0.55", label="simulations (maxima of X)")
+        axT.plot(brute["value"], brute["period"], ".", ms=2, color="0.55")
+    for b_i, br in enumerate(branches):
+        d = br.data
+        color = BRANCH_COLORS[b_i % len(BRANCH_COLORS)]
+        if br.kind == "equilibrium":
+            color = "tab:blue"
+        for i, j, stable in _runs(d["stable"] > 0.5):
+            sl = slice(i, j + 1)
+            ls = "-" if stable else "--"
+            ax.plot(d["param"][sl], d["max_X"][sl], ls, color=color, lw=1.3)
+            axT.plot(d["param"][sl], d["period"][sl], ls, color=color, lw=1.3)
+        label = "trough equilibrium" if br.kind == "equilibrium" else \
+            f"{br.origin}" + (f", n = {br.n_shift}" if br.n_shift else "")
+        ax.plot([], [], "-", color=color, label=label)
+    ax.plot([], [], "-", color="0.3", label="stable")
+    ax.plot([], [], "--", color="0.3", label="unstable")
+    for kind, (marker, color) in MARKERS.items():
+        sel = special["name"] == kind
+        if np.any(sel):
+            ax.plot(special["param"][sel], special["max_X"][sel], marker, color=color, ms=7,
+                    mfc="none", mew=1.6, label=kind)
+            axT.plot(special["param"][sel], special["period"][sel], marker, color=color, ms=7,
+                     mfc="none", mew=1.6)
+    ax.set_ylabel("max X on the orbit")
+    axT.set_ylabel("period T")
+    axT.set_xlabel(symbol(vary))
+    axT.set_yscale("log")
+    fixed = ", ".join(f"{symbol(k)} = {fmt(attrs[k])}" for k in ("A", "B", "sigma", "r")
+                      if k != vary)
+    ax.set_title(f"{attrs['model']} model, {fixed}")
+    ax.legend(loc="upper left", fontsize=7, ncol=2)
+    lo, hi = attrs["range"]
+    ax.set_xlim(lo, hi)
+    return fig
+
+
+def save_diagram(store: str | os.PathLike, out: str | os.PathLike, brute_points: int = 0) -> str:
+    attrs, _, _ = open_branches(store)
+    brute = brute_force(attrs, brute_points) if brute_points else None
+    return save(continuation_diagram(store, brute), out)
+
+
+__all__ = ["brute_force", "continuation_diagram", "save_diagram"]
