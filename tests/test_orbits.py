@@ -182,3 +182,127 @@ def test_paper_orbits_periods_match_long_simulations(prm, T_paper, runaway):
     assert n_sim == orbit.n_shift
     assert abs(T_sim - orbit.period) < 1e-8
     assert abs(orbit.mean_velocity - 2 * math.pi * n_sim / (B * T_sim)) < 1e-8
+
+
+# -- item 2/4: Hopf point, first Lyapunov coefficient, continuation -------------------------
+
+from pilotwave.cli import main  # noqa: E402
+from pilotwave.orbits.continuation import BranchSink, Continuation, Settings  # noqa: E402
+from pilotwave.orbits.hopf import hopf_orbit_guess, hopf_point, predicted_amplitude_X  # noqa: E402
+from pilotwave.orbits.shooting import OrbitProblem, param_index  # noqa: E402
+from pilotwave.orbits.store import BranchStore, open_branches  # noqa: E402
+
+
+@pytest.mark.parametrize("model,sigma", [(FULL, 10.0), (FULL, 3.0), (LOWMEMORY, 5.0)])
+def test_hopf_frequency_is_eq6_and_branch_period_tends_to_2pi_over_omega(model, sigma):
+    A, B = 1.0, 5.0
+    hp = hopf_point(Params(sigma, 10.0, A, B), "r", model)
+    if model is FULL:
+        assert hp.params.r == pytest.approx(1 + A * B * sigma / (sigma + 1), rel=1e-14)   # eq. 5
+        omega = math.sqrt(A * B * sigma / (sigma + 1))                                    # eq. 6
+    else:
+        assert hp.params.r == pytest.approx(math.e, rel=1e-14)
+        omega = math.sqrt(A * B * sigma)                                                  # eq. A1
+    assert abs(hp.omega - omega) < 1e-10 * omega
+    gaps, rel = [], []
+    for amp in (0.04, 0.02, 0.01):
+        prm, guess, delta = hopf_orbit_guess(hp, model, amp)
+        orbit = find_periodic(prm, guess, model=model)
+        assert orbit.converged and orbit.floquet.trivial_ok
+        gaps.append(abs(orbit.period - 2 * math.pi / omega))
+        # the amplitude from shooting against the normal form with l1: an independent check of l1
+        rel.append(abs(orbit.max_X / predicted_amplitude_X(hp, prm.r) - 1))
+        # side of the bifurcation: a subcritical (l1 > 0) orbit is unstable, supercritical stable
+        assert orbit.stable == (hp.l1 < 0)
+    assert gaps[2] < gaps[1] < gaps[0] and gaps[2] < 2e-3 * 2 * math.pi / omega
+    assert gaps[1] / gaps[2] == pytest.approx(4.0, rel=0.1)     # T - 2 pi/omega ~ amplitude^2
+    assert max(rel) < 5e-3 and rel[2] < rel[0]
+
+
+def continuation_8_15(bounds, direction, sink=BranchSink(), max_points=60):
+    prm = Params(8.0, 15.0, 1.0, 5.0)
+    orbit = find_periodic(prm, "stationary")
+    prob = OrbitProblem(FULL, orbit.n_shift, orbit.segments)
+    cont = Continuation(prob, FULL.pack(prm), param_index("r"), bounds,
+                        Settings(max_points=max_points))
+    return cont.run(orbit.u, direction, sink)
+
+
+def test_continuation_locates_a_fold_where_a_multiplier_is_one():
+    points, specials, reason = continuation_8_15((10.0, 16.0), -1.0, max_points=25)
+    folds = [sp for sp in specials if sp.kind == "fold"]
+    assert len(folds) == 1, (specials, reason)
+    fold = folds[0]
+    assert 10.5 < fold.value < 10.9
+    # independent of the tangent test: at the fold a nontrivial multiplier is +1
+    assert np.min(np.abs(fold.multipliers[1:] - 1.0)) < 2e-3
+    # the branch turns: r decreases to the fold, then increases
+    r = np.array([p.w[-1] for p in points])
+    assert r.min() == pytest.approx(fold.value, abs=0.02)
+    assert np.all(r >= fold.value - 1e-6)
+    # every point is an orbit: residual small, trivial multiplier 1
+    assert all(p.residual < 1e-8 and p.floquet.trivial_ok for p in points)
+
+
+def test_branch_that_leaves_its_range_stops_with_the_reason(tmp_path):
+    points, _, reason = continuation_8_15((14.5, 15.5), 1.0)
+    assert reason.startswith("left the range")
+    assert points[-1].w[-1] > 15.5 and all(14.5 <= p.w[-1] <= 15.5 for p in points[:-1])
+
+
+def test_interrupted_branch_keeps_its_points_in_the_store(tmp_path):
+    store = BranchStore(tmp_path / "b.zarr", {"model": "full", "vary": "r", "range": [10, 20]}, 4)
+    writer = store.new_branch("periodic", "test")
+    seen = []
+
+    def on_point(orbit, cp):
+        writer.append(orbit.multipliers, param=orbit.params.r, period=orbit.period,
+                      max_X=orbit.max_X, stable=float(orbit.stable))
+        seen.append(cp)
+        if len(seen) == 4:
+            raise KeyboardInterrupt
+    points, _, reason = continuation_8_15((10.0, 20.0), 1.0, BranchSink(on_point))
+    writer.finish(reason)
+    assert reason == "interrupted"
+    attrs, branches, special = open_branches(tmp_path / "b.zarr")   # a fresh reader
+    assert branches[0].status == "interrupted"
+    assert len(branches[0].data["param"]) == 4
+    assert np.allclose(branches[0].data["param"], [p.w[-1] for p in seen])
+
+
+def cli(args, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--vary", "r=5"], "vary"),
+    (["--vary", "q=5:40"], "vary"),
+    (["--vary", "r=20:40"], "range"),
+    (["--vary", "r=5:40", "--from-ic", "moving"], "from-ic"),
+])
+def test_continue_cli_refuses_bad_input_in_one_line(args, word, capsys, tmp_path):
+    rc, out, err = cli(["continue", "--sigma", "10", "--r", "10", "--A", "1", "--B", "5",
+                        "--out", tmp_path / "b.zarr", *args], capsys)
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err and word in err
+
+
+def test_continue_cli_writes_branches_and_reports_an_aperiodic_seed(capsys, tmp_path):
+    """An irregular trajectory (Fig. 4b) gives no orbit: said, not raised; the equilibrium and
+    the Hopf branch are still written."""
+    out = tmp_path / "b.zarr"
+    rc, so, err = cli(["continue", "--sigma", "10", "--r", "40", "--A", "1", "--B", "5",
+                       "--vary", "r=5:40", "--out", out, "--max-points", "5"], capsys)
+    assert rc == 0, err
+    assert "no orbit from the trajectory" in err
+    attrs, branches, special = open_branches(out)
+    assert branches[0].kind == "equilibrium" and branches[1].kind == "periodic"
+    r_c = 1 + 5 * 10 / 11
+    hopf = special["param"][special["name"] == "hopf"]
+    assert hopf.size == 1 and hopf[0] == pytest.approx(r_c, rel=1e-14)
+    stable = branches[0].data["stable"] > 0
+    r = branches[0].data["param"]
+    assert np.all(stable[r < r_c - 1e-9]) and not np.any(stable[r > r_c + 1e-9])
+    assert all(b.status != "running" for b in branches)

@@ -24,12 +24,14 @@ def continue_(
     model: Model = "full",
     from_ic: Annotated[str, typer.Option("--from-ic", help="seed orbit from the trajectory of: stationary | walker | none")] = "stationary",
     plot: Annotated[Optional[Path], typer.Option("--plot", help="draw the diagram (.png, .pdf, .svg)")] = None,
-    brute: Annotated[int, typer.Option("--brute", help="points of the brute-force transect under the diagram (0: none)")] = 150,
+    brute: Annotated[int, typer.Option("--brute", help="points of the brute-force transect under the diagram (0: none)")] = 60,
     max_points: Annotated[int, typer.Option("--max-points", help="points per branch at most")] = 300,
     ds: Annotated[float, typer.Option("--ds", help="first arclength step")] = 0.02,
     ds_max: Annotated[float, typer.Option("--ds-max", help="largest arclength step")] = 0.5,
     segments: Annotated[Optional[int], typer.Option("--segments", help="shooting segments (default: from the period)")] = None,
     no_hopf: Annotated[bool, typer.Option("--no-hopf", help="skip the branch born at the Hopf point")] = False,
+    curve: Annotated[Optional[str], typer.Option("--curve", help="follow folds and period doublings in a second parameter, e.g. sigma=6:12")] = None,
+    curve_points: Annotated[int, typer.Option("--curve-points", help="values of the second parameter on --curve")] = 13,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="replace an existing branch store")] = False,
 ) -> None:
     """Continue the equilibrium, the Hopf branch and the orbit of a trajectory in one
@@ -44,6 +46,14 @@ def continue_(
         raise ParameterError(f"--{name}", getattr(params, name), f"must lie in the range {lo:g}:{hi:g} of --vary")
     if from_ic not in ("stationary", "walker", "none"):
         raise ParameterError("from-ic", from_ic, "must be stationary, walker or none")
+    curve_spec = None
+    if curve is not None:
+        name2, lo2, hi2 = parse_vary(curve)
+        if name2 == name:
+            raise ParameterError("curve", curve, "must name another parameter than --vary")
+        if curve_points < 2:
+            raise ParameterError("curve-points", curve_points, "must be >= 2")
+        curve_spec = (name2, lo2, hi2, curve_points)
     check_store_path(out)
     if out.suffix != ".zarr":
         raise ParameterError("out", str(out), "must end in .zarr")
@@ -70,7 +80,8 @@ def continue_(
     settings = Settings(ds=ds, ds_max=ds_max, max_points=max_points)
     report = continue_branches(params, name, lo, hi, out=str(out), model=model,
                                ic=None if from_ic == "none" else from_ic, settings=settings,
-                               segments=segments, hopf=not no_hopf, echo=echo)
+                               segments=segments, hopf=not no_hopf, curve=curve_spec,
+                               echo=echo)
     if plot is not None:
         from ..orbits.diagram import save_diagram
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import typer
 
@@ -20,6 +20,7 @@ def plot(
     out: Annotated[Path, typer.Option("--out", help="figure file (.png, .pdf or .svg)")],
     kind: Annotated[str, typer.Option("--kind", help="behavior | velocity | bifurcation")] = "behavior",
     normalise: Annotated[bool, typer.Option("--normalise", help="divide |<X>| by sqrt(r-1)")] = False,
+    overlay: Annotated[Optional[Path], typer.Option("--overlay", help="draw the two-parameter curves of a branch store (`pilotwave continue`) on the map")] = None,
 ) -> None:
     """Draw a behaviour map, an |<X>| map or a bifurcation diagram of a sweep store."""
     from ..plot import map_figure, save
@@ -32,6 +33,20 @@ def plot(
         fig = map_figure(ds, kind=kind, **({"normalise": True} if normalise else {}))
     except ValueError as exc:
         raise ParameterError("store", str(store), str(exc)) from None
+    if overlay is not None:
+        from ..plot.overlay import overlay_branches
+
+        overlay_branches(fig.axes[0], overlay, *map_axes(ds))
     out.parent.mkdir(parents=True, exist_ok=True)
     save(fig, out)
     typer.echo(str(out))
+
+
+def map_axes(ds) -> tuple[str, str]:
+    """The (horizontal, vertical) parameters of the map ``map_figure`` draws for ``ds``."""
+    from ..plot.maps import clean, orient, swept_dims
+
+    dims = swept_dims(clean(ds))
+    if len(dims) < 2:
+        raise ParameterError("overlay", None, "needs a map (a sweep with two swept parameters)")
+    return orient(dims, None, None)

@@ -22,9 +22,11 @@ from .orbit import PeriodicOrbit, orbit_from
 from .shooting import NewtonResult, OrbitProblem, params_of
 
 CORRECTOR_TOL = 1e-9
-CORRECTOR_MAX_ITER = 8
+CORRECTOR_MAX_ITER = 10
+RESIDUAL_FLOOR = 1e-10   # |G| below this (relative) is converged: ~100 x the flow's rtol
 LOCATE_ITER = 8
 MAX_PERIOD = 500.0   # a branch whose period grows past this is approaching a homoclinic orbit
+MAX_MULTIPLIER = 1e8  # beyond, single-segment shooting loses accuracy (use more segments)
 
 
 @dataclass
@@ -89,6 +91,10 @@ class Continuation:
     def unit(self, t: np.ndarray) -> np.ndarray:
         return t / math.sqrt(float(t @ (self.weights(t.size) * t)))
 
+    def params_of_base(self, params):
+        """``params`` with the values this continuation holds fixed (its packed vector)."""
+        return params_of(self.p)
+
     def params(self, lam: float) -> np.ndarray:
         q = self.p.copy()
         q[self.k] = lam
@@ -128,6 +134,11 @@ class Continuation:
             if J is None:
                 return None
             F = np.concatenate([G, [tw @ (w - w_pred)]])
+            scale = max(1.0, float(np.max(np.abs(w))))
+            if it > 1 and np.linalg.norm(F) < RESIDUAL_FLOOR * scale:
+                # at the integrator's noise level: the update would only be noise amplified
+                # by the conditioning (leading multipliers of 1e3 and more)
+                return w, J, ev, it - 1
             dw = np.linalg.solve(np.vstack([J, tw]), -F)
             w = w + dw
             if not np.all(np.isfinite(w)) or w[-2] <= 0:
@@ -157,7 +168,8 @@ class Continuation:
     # -- the run ----------------------------------------------------------------------------
 
     def run(self, u0: np.ndarray, direction: float = 1.0, sink: BranchSink = BranchSink(),
-            t0: np.ndarray | None = None) -> tuple[list[ContinuationPoint], list[SpecialPoint], str]:
+            t0: np.ndarray | None = None, stop_on: tuple[str, ...] = ()
+            ) -> tuple[list[ContinuationPoint], list[SpecialPoint], str]:
         """Continue from the converged unknowns ``u0`` at the base parameter. ``direction``
         +1/-1 chooses increasing/decreasing parameter at the start (or ``t0`` a start tangent).
         Returns the points, the special points and the reason the branch stopped."""
@@ -195,6 +207,10 @@ class Continuation:
                         specials.append(sp)
                         sink.special(sp)
                 points.append(cp)
+                if any(sp.kind in stop_on for sp in specials):
+                    reason = f"stopped at the {specials[-1].kind}"
+                    sink.point(self.orbit(cp, prob), cp)
+                    break
                 orbit = self.orbit(cp, prob)
                 sink.point(orbit, cp)
                 lam, T = float(w[-1]), float(w[-2])
@@ -210,7 +226,11 @@ class Continuation:
                 if not orbit.floquet or not orbit.floquet.trivial_ok:
                     reason = "trivial multiplier departs from 1 (inaccurate monodromy)"
                     break
-                ds = min(s.ds_max, ds * 1.5) if its <= 3 else (ds * 0.5 if its >= 6 else ds)
+                if abs(orbit.floquet.leading) > MAX_MULTIPLIER:
+                    reason = (f"leading multiplier {abs(orbit.floquet.leading):.3g} above "
+                              f"{MAX_MULTIPLIER:g} (use more shooting segments)")
+                    break
+                ds = min(s.ds_max, ds * 1.5) if its <= 4 else (ds * 0.5 if its >= 8 else ds)
         except KeyboardInterrupt:
             reason = "interrupted"
         return points, specials, reason

@@ -77,7 +77,7 @@ def equilibrium_branch(store: BranchStore, params: Params, vary: str, lo: float,
 
 def run_branch(store: BranchStore, cont: Continuation, u0: np.ndarray, vary: str, origin: str,
                direction: float, echo, report: Report, t0: np.ndarray | None = None,
-               ) -> tuple[list[SpecialPoint], str]:
+               ) -> tuple[list[ContinuationPoint], list[SpecialPoint], str]:
     writer = store.new_branch("periodic", origin, cont.problem.n_shift,
                               segments=cont.problem.segments, direction=direction)
     count = [0]
@@ -94,18 +94,58 @@ def run_branch(store: BranchStore, cont: Continuation, u0: np.ndarray, vary: str
         echo(f"  branch {writer.index}: {sp.kind} at {vary} = {sp.value:.8g} (T = {sp.period:.6g})")
 
     reason = "interrupted"
+    points: list[ContinuationPoint] = []
+    specials: list[SpecialPoint] = []
     try:
-        _, specials, reason = cont.run(u0, direction, BranchSink(on_point, on_special), t0=t0)
+        points, specials, reason = cont.run(u0, direction, BranchSink(on_point, on_special), t0=t0)
     finally:
         writer.finish(reason)
     report.say(f"branch {writer.index} ({origin}): {count[0]} points, stopped: {reason}", echo)
-    return specials, reason
+    return points, specials, reason
+
+
+def trace_curves(store: BranchStore, cont: Continuation, points: list[ContinuationPoint],
+                 specials: list[SpecialPoint], vary: str, curve: tuple[str, float, float, int],
+                 params: Params, echo, report: Report) -> None:
+    """Follow each fold and period doubling of a branch in the second parameter ``curve``
+    (name, lo, hi, number of values), both ways from the base value."""
+    from .twoparam import special_curve
+
+    name2, lo2, hi2, n2 = curve
+    base = getattr(params, name2)
+    grid = np.linspace(lo2, hi2, n2)
+    for sp in specials:
+        if sp.kind not in ("fold", "period-doubling") or sp.index + 1 >= len(points):
+            continue
+        from .twoparam import BACK_STEPS
+
+        before = points[max(0, sp.index - BACK_STEPS)]
+        toward = math.copysign(1.0, sp.value - before.w[-1])
+        width = cont.hi - cont.lo
+        writer = store.new_branch(f"{'fold' if sp.kind == 'fold' else 'pd'}-curve",
+                                  f"{sp.kind} at {vary} = {sp.value:.6g}", cont.problem.n_shift,
+                                  vary=vary, vary2=name2)
+        writer.append(sp.multipliers, param=sp.value, param2=base, period=sp.period,
+                      max_X=sp.max_X, stable=math.nan, residual=0.0, iterations=0.0)
+        reasons = []
+        for values in (grid[grid > base], grid[grid < base][::-1]):
+            if values.size:
+                _, why = special_curve(cont.problem.model, params, sp.kind, vary, name2, values,
+                                       [(before.w[:-1], float(before.w[-1])),
+                                        (points[0].w[:-1], float(points[0].w[-1]))], toward,
+                                       cont.problem.n_shift, cont.problem.segments,
+                                       (cont.lo - width, cont.hi + width), writer, echo=echo)
+                reasons.append(why)
+        writer.finish("; ".join(reasons) or "no values")
+        report.say(f"branch {writer.index}: {sp.kind} curve in ({vary}, {name2}): "
+                   f"{'; '.join(reasons)}", echo)
 
 
 def continue_branches(params: Params, vary: str, lo: float, hi: float, *, out: str,
                       model: str | Model = "full", ic: str | None = "stationary",
                       settings: Settings = Settings(), segments: int | None = None,
                       hopf: bool = True, switch_pd: bool = True,
+                      curve: tuple[str, float, float, int] | None = None,
                       echo: Callable[[str], None] = lambda s: None) -> Report:
     """Compute and store every branch of the transect ``vary`` in [lo, hi] through ``params``."""
     m = resolve_model(model)
@@ -151,7 +191,11 @@ def continue_branches(params: Params, vary: str, lo: float, hi: float, *, out: s
                                     orbit.u, f"trajectory from {ic}", d, None))
     while pending:
         cont, u0, origin, direction, t0 = pending.pop(0)
-        specials, _ = run_branch(store, cont, u0, vary, origin, direction, echo, report, t0)
+        points, specials, _ = run_branch(store, cont, u0, vary, origin, direction, echo, report,
+                                         t0)
+        if curve is not None:
+            trace_curves(store, cont, points, specials, vary, curve, cont.params_of_base(params),
+                         echo, report)
         for sp in specials:
             if sp.kind != "period-doubling" or not switch_pd or "period doubling" in origin:
                 continue

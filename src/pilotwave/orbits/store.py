@@ -117,6 +117,8 @@ def open_branches(path: str | os.PathLike) -> tuple[dict[str, object], list[Bran
     while f"branch_{i}" in root:
         g = root[f"branch_{i}"]
         data = {name: np.asarray(g[name][:]) for name in POINT_FIELDS + ("mult_re", "mult_im")}
+        n = min(len(v) for v in data.values())   # a writer killed mid-point: drop the partial row
+        data = {name: v[:n] for name, v in data.items()}
         ga = dict(g.attrs)
         branches.append(Branch(ga["kind"], ga["origin"], ga["status"], int(ga["n_shift"]), data, ga))
         i += 1
