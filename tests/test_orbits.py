@@ -4,6 +4,7 @@ not the package's), the closed forms of eqs. 5-6 and App. A, and brute-force tra
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -228,8 +229,13 @@ def continuation_8_15(bounds, direction, sink=BranchSink(), max_points=60):
     return cont.run(orbit.u, direction, sink)
 
 
+@functools.lru_cache(maxsize=1)
+def fold_run():
+    return continuation_8_15((10.0, 16.0), -1.0, max_points=25)
+
+
 def test_continuation_locates_a_fold_where_a_multiplier_is_one():
-    points, specials, reason = continuation_8_15((10.0, 16.0), -1.0, max_points=25)
+    points, specials, reason = fold_run()
     folds = [sp for sp in specials if sp.kind == "fold"]
     assert len(folds) == 1, (specials, reason)
     fold = folds[0]
@@ -242,6 +248,32 @@ def test_continuation_locates_a_fold_where_a_multiplier_is_one():
     assert np.all(r >= fold.value - 1e-6)
     # every point is an orbit: residual small, trivial multiplier 1
     assert all(p.residual < 1e-8 and p.floquet.trivial_ok for p in points)
+
+
+def test_fold_followed_in_sigma_is_a_fold_there_and_overlays_a_map(tmp_path):
+    from matplotlib.figure import Figure
+
+    from pilotwave.orbits.twoparam import BACK_STEPS, special_curve
+    from pilotwave.plot.overlay import overlay_branches
+
+    points, specials, _ = fold_run()
+    fold = next(sp for sp in specials if sp.kind == "fold")
+    store = BranchStore(tmp_path / "c.zarr", {"model": "full", "vary": "r", "range": [10, 16]}, 4)
+    writer = store.new_branch("fold-curve", "test", vary="r", vary2="sigma")
+    before = points[fold.index - BACK_STEPS]
+    curve, reason = special_curve(FULL, Params(8.0, 15.0, 1.0, 5.0), "fold", "r", "sigma",
+                                  [8.1], [(before.w[:-1], float(before.w[-1]))], -1.0, 0, 1,
+                                  (5.0, 20.0), writer)
+    assert reason == "all values done" and len(curve) == 1
+    r_new, s_new = curve[0]
+    assert s_new == 8.1 and abs(r_new - fold.value) < 1.0 and r_new != fold.value
+    _, branches, _ = open_branches(tmp_path / "c.zarr")
+    mu = branches[0].multipliers[0]
+    assert np.min(np.abs(mu[1:] - 1.0)) < 2e-3               # a fold at the new sigma too
+    ax = Figure().subplots()
+    (line,) = overlay_branches(ax, tmp_path / "c.zarr", "sigma", "r")
+    assert np.allclose(line.get_xdata(), [8.1]) and np.allclose(line.get_ydata(), [r_new])
+    assert overlay_branches(ax, tmp_path / "c.zarr", "A", "B") == []
 
 
 def test_branch_that_leaves_its_range_stops_with_the_reason(tmp_path):

@@ -14,7 +14,7 @@ from .store import open_branches
 
 MARKERS = {"hopf": ("s", "tab:red"), "fold": ("^", "tab:orange"),
            "period-doubling": ("o", "tab:purple"), "neimark-sacker": ("D", "tab:green")}
-BRANCH_COLORS = ("black", "tab:blue", "tab:brown", "tab:cyan", "tab:olive", "tab:pink")
+BRANCH_COLORS = ("black", "tab:red", "tab:brown", "tab:cyan", "tab:olive", "tab:pink")
 
 
 def brute_force(attrs: dict, n: int) -> dict[str, np.ndarray]:
@@ -56,19 +56,25 @@ def continuation_diagram(path: str | os.PathLike, brute: dict[str, np.ndarray] |
         ax.plot(v.ravel(), brute["maxima_X"].ravel(), ",", color="0.55", rasterized=True)
         ax.plot([], [], ".", color="0.55", label="simulations (maxima of X)")
         axT.plot(brute["value"], brute["period"], ".", ms=2, color="0.55")
-    for b_i, br in enumerate(branches):
+    origins: list[str] = []
+    for br in branches:
+        if br.kind not in ("equilibrium", "periodic"):
+            continue
         d = br.data
-        color = BRANCH_COLORS[b_i % len(BRANCH_COLORS)]
-        if br.kind == "equilibrium":
-            color = "tab:blue"
+        new = br.origin not in origins
+        if new:
+            origins.append(br.origin)
+        color = "tab:blue" if br.kind == "equilibrium" else \
+            BRANCH_COLORS[origins.index(br.origin) % len(BRANCH_COLORS)]
         for i, j, stable in _runs(d["stable"] > 0.5):
             sl = slice(i, j + 1)
             ls = "-" if stable else "--"
             ax.plot(d["param"][sl], d["max_X"][sl], ls, color=color, lw=1.3)
             axT.plot(d["param"][sl], d["period"][sl], ls, color=color, lw=1.3)
         label = "trough equilibrium" if br.kind == "equilibrium" else \
-            f"{br.origin}" + (f", n = {br.n_shift}" if br.n_shift else "")
-        ax.plot([], [], "-", color=color, label=label)
+            f"orbits from the {br.origin}" + (f", n = {br.n_shift}" if br.n_shift else "")
+        if new:
+            ax.plot([], [], "-", color=color, label=label)
     ax.plot([], [], "-", color="0.3", label="stable")
     ax.plot([], [], "--", color="0.3", label="unstable")
     for kind, (marker, color) in MARKERS.items():
@@ -81,7 +87,6 @@ def continuation_diagram(path: str | os.PathLike, brute: dict[str, np.ndarray] |
     ax.set_ylabel("max X on the orbit")
     axT.set_ylabel("period T")
     axT.set_xlabel(symbol(vary))
-    axT.set_yscale("log")
     fixed = ", ".join(f"{symbol(k)} = {fmt(attrs[k])}" for k in ("A", "B", "sigma", "r")
                       if k != vary)
     ax.set_title(f"{attrs['model']} model, {fixed}")
