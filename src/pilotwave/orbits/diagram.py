@@ -53,7 +53,7 @@ def continuation_diagram(path: str | os.PathLike, brute: dict[str, np.ndarray] |
     ax, axT = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     if brute is not None:
         v = np.repeat(brute["value"][:, None], brute["maxima_X"].shape[1], axis=1)
-        ax.plot(v.ravel(), brute["maxima_X"].ravel(), ",", color="0.55", rasterized=True)
+        ax.plot(v.ravel(), brute["maxima_X"].ravel(), ".", ms=1.5, color="0.55", rasterized=True)
         ax.plot([], [], ".", color="0.55", label="simulations (maxima of X)")
         axT.plot(brute["value"], brute["period"], ".", ms=2, color="0.55")
     origins: list[str] = []
