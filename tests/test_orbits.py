@@ -364,3 +364,21 @@ def test_fold_lies_on_a_class_boundary_of_a_fine_brute_force_transect():
     assert changes.size, beh
     boundaries = 0.5 * (r[changes] + r[changes + 1])
     assert np.min(np.abs(boundaries - fold.value)) <= step
+
+
+def test_plot_overlay_draws_a_curve_store_on_a_map_and_refuses_other_stores(capsys, tmp_path):
+    sweep = tmp_path / "map.zarr"
+    rc, _, err = cli(["sweep", "--vary", "sigma=7:9:2", "--vary", "r=12:14:2", "--A", "1",
+                      "--B", "5", "--t-end", "20", "--store", sweep, "--no-lyapunov", "--json"],
+                     capsys)
+    assert rc == 0, err
+    store = BranchStore(tmp_path / "c.zarr", {"model": "full", "vary": "r", "range": [12, 14]}, 4)
+    w = store.new_branch("fold-curve", "test", vary="r", vary2="sigma")
+    for s_, r_ in ((7.5, 12.5), (8.5, 13.5)):
+        w.append(np.ones(4), param=r_, param2=s_)
+    w.finish("done")
+    png = tmp_path / "m.png"
+    rc, out, err = cli(["plot", sweep, "--out", png, "--overlay", tmp_path / "c.zarr"], capsys)
+    assert rc == 0 and png.stat().st_size > 0, err
+    rc, out, err = cli(["plot", sweep, "--out", png, "--overlay", sweep], capsys)
+    assert rc == 2 and err.count("\n") == 1 and "branch store" in err
