@@ -341,29 +341,31 @@ def test_continue_cli_writes_branches_and_reports_an_aperiodic_seed(capsys, tmp_
 
 
 @pytest.mark.slow
-def test_fold_lies_on_a_class_boundary_of_a_fine_brute_force_transect():
+def test_runaway_class_of_a_brute_force_transect_ends_below_the_fold():
     """The runaway orbit (n = 3) that the trough's trajectory reaches at (A, B, sigma, r) =
-    (1, 5, 8, 11) ends in a fold of cycles near r = 13.66; a transect of the paper's brute force
-    (simulations from the trough, t_end = 2000, the maps' classifier) changes class within one
-    grid step of it (above the fold the trajectory falls onto the back-and-forth orbit)."""
-    from pilotwave.analysis import RunConfig, evaluate_points
+    (1, 5, 8, 11) ends in a fold of cycles near r = 13.66. On a transect of the paper's brute
+    force (simulations from the trough, t_end = 2000, the maps' classifier) no n = 3 runaway is
+    found beyond the fold, and the runaway class ends below it. (It ends at r ~ 13.25, 0.4 below
+    the fold: between the two the runaway orbit coexists with the back-and-forth orbit, and the
+    trough's trajectory falls onto the latter; docs/continuation.md.)"""
+    from pilotwave.analysis import Behavior, RunConfig, evaluate_points
 
     prm = Params(8.0, 11.0, 1.0, 5.0)
     orbit = find_periodic(prm, "stationary")
-    assert orbit.converged and orbit.n_shift != 0
+    assert orbit.converged and abs(orbit.n_shift) == 3
     cont = Continuation(OrbitProblem(FULL, orbit.n_shift, orbit.segments), FULL.pack(prm),
                         param_index("r"), (10.0, 15.0), Settings(max_points=20))
     _, specials, _ = cont.run(orbit.u, 1.0, stop_on=("fold",))
     fold = next(sp for sp in specials if sp.kind == "fold")
     step = 0.05
-    r = fold.value + step * (np.arange(-4, 5) + 0.5)
+    r = fold.value + step * (np.arange(-12, 5) + 0.5)
     out = evaluate_points({"sigma": 8.0, "r": r, "A": 1.0, "B": 5.0},
                           RunConfig(lyapunov=False, early_exit=True))
-    beh = out["behavior"]
-    changes = np.flatnonzero(beh[1:] != beh[:-1])
-    assert changes.size, beh
-    boundaries = 0.5 * (r[changes] + r[changes + 1])
-    assert np.min(np.abs(boundaries - fold.value)) <= step
+    runaway3 = (out["behavior"] == Behavior.runaway) & (np.abs(out["wavelengths_per_period"]) == 3)
+    assert not np.any(runaway3[r > fold.value]), (r, out["behavior"])
+    assert np.any(runaway3[r < fold.value])
+    last = r[runaway3].max()
+    assert last < fold.value
 
 
 def test_plot_overlay_draws_a_curve_store_on_a_map_and_refuses_other_stores(capsys, tmp_path):

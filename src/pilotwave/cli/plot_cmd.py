@@ -20,7 +20,7 @@ def plot(
     out: Annotated[Path, typer.Option("--out", help="figure file (.png, .pdf or .svg)")],
     kind: Annotated[str, typer.Option("--kind", help="behavior | velocity | bifurcation")] = "behavior",
     normalise: Annotated[bool, typer.Option("--normalise", help="divide |<X>| by sqrt(r-1)")] = False,
-    overlay: Annotated[Optional[Path], typer.Option("--overlay", help="draw the two-parameter curves of a branch store (`pilotwave continue`) on the map")] = None,
+    overlay: Annotated[Optional[list[Path]], typer.Option("--overlay", help="draw the two-parameter curves of a branch store (`pilotwave continue`) on the map (repeatable)")] = None,
 ) -> None:
     """Draw a behaviour map, an |<X>| map or a bifurcation diagram of a sweep store."""
     from ..plot import map_figure, save
@@ -33,10 +33,11 @@ def plot(
         fig = map_figure(ds, kind=kind, **({"normalise": True} if normalise else {}))
     except ValueError as exc:
         raise ParameterError("store", str(store), str(exc)) from None
-    if overlay is not None:
+    if overlay:
         from ..plot.overlay import overlay_branches
 
-        overlay_branches(fig.axes[0], overlay, *map_axes(ds))
+        for path in overlay:
+            overlay_branches(fig.axes[0], path, *map_axes(ds))
     out.parent.mkdir(parents=True, exist_ok=True)
     save(fig, out)
     typer.echo(str(out))

@@ -26,6 +26,8 @@ def overlay_branches(ax: Axes, store: str | os.PathLike, x: str, y: str) -> list
             continue
         d = {names[0]: br.data["param"], names[1]: br.data["param2"]}
         color, label = CURVE_STYLE[br.kind]
-        (line,) = ax.plot(d[x], d[y], "-o", color=color, ms=2.5, lw=1.8, label=label)
+        order = np.argsort(br.data["param2"])   # the curve is traced both ways from its start
+        (line,) = ax.plot(d[x][order], d[y][order], "-o", color=color, ms=3, lw=2.0, label=label,
+                          mec="black", mew=0.5)
         handles.append(line)
     return handles
