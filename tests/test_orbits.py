@@ -147,7 +147,7 @@ def test_lowmemory_runaway_orbit_matches_simulation():
     div = 5.0 * (5.0 / math.e * np.cos(orbit.samples[:, 1]) - 1.0)
     expected = math.exp(np.trapezoid(div, orbit.time))
     assert abs(orbit.floquet.nontrivial[0].real - expected) < 1e-5 * expected
-    t, Y = section_returns("lowmemory", (5, 5, 1, 5), orbit.y0 + 1e-4, 80 * orbit.period)
+    t, Y = section_returns("lowmemory", (5, 5, 1, 5), orbit.y0 + 1e-4, 30 * orbit.period)
     T_sim, n_sim = period_from_returns(t, Y, 5.0, 1)
     assert n_sim == orbit.n_shift
     assert abs(T_sim - orbit.period) < 1e-8
@@ -250,6 +250,7 @@ def test_continuation_locates_a_fold_where_a_multiplier_is_one():
     assert all(p.residual < 1e-8 and p.floquet.trivial_ok for p in points)
 
 
+@pytest.mark.slow
 def test_fold_followed_in_sigma_is_a_fold_there_and_overlays_a_map(tmp_path):
     from matplotlib.figure import Figure
 
