@@ -9,3 +9,4 @@ from . import animate_cmd  # noqa: F401
 from . import ensemble_cmd  # noqa: F401
 from . import explore_cmd  # noqa: F401  (imports Panel only when the command runs)
 from . import verify_cmd  # noqa: F401
+from . import continue_cmd  # noqa: F401
