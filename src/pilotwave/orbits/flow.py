@@ -2,7 +2,7 @@
 state together with the variational equations (docs/continuation.md, "Monodromy").
 
 The augmented system is y' = f(y; p), Phi' = J(y; p) Phi with Phi(0) = I, using the model's
-own right-hand side and Jacobian-vector product (``Model.rhs``/``Model.jvp``: eq. 3 or eqs. 8-9).
+own right-hand side and Jacobian-vector product (``Model.rhs``/``Model.jvp``: eq. 3 or eqs. 7-8).
 The error is controlled on the state *and* the tangent columns, so the monodromy matrix is as
 accurate as the orbit. It is deliberately separate from the sweep kernels (solvers/): it stops
 exactly at t = T, keeps the full n x n tangent and samples the orbit on a uniform grid.
@@ -17,6 +17,7 @@ import numba as nb
 import numpy as np
 
 from ..model import Model
+from ..solvers.dopri5 import stabilise_cache_identity
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -166,6 +167,8 @@ def flow(model: Model, p: np.ndarray, y0: np.ndarray, T: float, *, tangent: bool
         z[n + j * n + j] = 1.0
     t_out = np.linspace(0.0, T, n_samples) if n_samples else np.zeros(0)
     samples = np.full((n_samples, n), np.nan)
+    stabilise_cache_identity(model.rhs)   # so that _integrate is found in numba's disk cache
+    stabilise_cache_identity(model.jvp)   # by later processes, as the sweep kernels are
     status, steps = _integrate(model.rhs, model.jvp, z, np.ascontiguousarray(p, dtype=float), n,
                                ncol, float(T), rtol, atol, MAX_STEPS, t_out, samples)
     J = z[n:].reshape(ncol, n).T.copy() if tangent else None

@@ -6,7 +6,7 @@ omega = sqrt(AB sigma/(sigma+1)) (eq. 6); the low-memory model's at r = e with
 omega = sqrt(AB sigma) (App. A, eq. A1). The first Lyapunov coefficient l1 (Kuznetsov,
 Elements of Applied Bifurcation Theory, eq. 3.20) decides the side: l1 < 0 supercritical (a
 stable small orbit for r > r_c), l1 > 0 subcritical (an unstable one for r < r_c). The second and
-third derivatives of eqs. 3 and 8-9 are written out below.
+third derivatives of eqs. 3 and 7-8 are written out below.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""`find_periodic`: a periodic orbit of the full (eq. 3) or low-memory (eqs. 8-9) model from a
+"""`find_periodic`: a periodic orbit of the full (eq. 3) or low-memory (eqs. 7-8) model from a
 guess, with its period, shift, mean velocity and Floquet multipliers (docs/continuation.md)."""
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Unknowns u = (y_0, ..., y_{m-1}, T): m points on the orbit, each mapped by the flow over T/m onto
 the next, the last onto y_0 shifted by s = 2 pi n / B in x (n = 0: a back-and-forth orbit, closed;
-n != 0: a runaway orbit, periodic modulo the potential's period; eq. 3 and eqs. 8-9 are
+n != 0: a runaway orbit, periodic modulo the potential's period; eq. 3 and eqs. 7-8 are
 invariant under x -> x + 2 pi / B). One phase condition, f(y_ref) . (y_0 - y_ref) = 0, removes
 the time-shift freedom. The Jacobian comes from the variational equations (``flow.flow``),
 its derivative in a parameter from a central difference of the flow.
