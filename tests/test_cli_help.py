@@ -40,11 +40,11 @@ def test_flags_show_no_value_and_options_do(command, capsys, monkeypatch):
     rows = option_rows(out)
     assert "--help" in rows
     type_column = re.compile(r"^\s*(--[\w-]+\s+)?<[a-z]+>")   # "  <bool>  help..."
-    for flag in ("--help", "--json", "--overwrite", "--quick", "--early-exit", "--normalise",
-                 "--lyapunov"):
+    for flag in ("--help", "--json", "--overwrite", "--quick", "--early-exit", "--normalise"):
         if flag in rows:
             assert not type_column.match(rows[flag]), (flag, rows[flag])
-    valued = [o for o in ("--t-end", "--out", "--sigma", "--kind", "--over") if o in rows]
+    valued = [o for o in ("--t-end", "--out", "--sigma", "--kind", "--over", "--lyapunov")
+              if o in rows]
     assert valued and all(type_column.match(rows[o]) for o in valued), rows
 
 

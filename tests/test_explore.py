@@ -246,18 +246,12 @@ def test_store_map_and_spec_round_trip(tmp_path):
 
 def test_incomplete_store_shows_what_is_done(tmp_path, monkeypatch):
     from pilotwave.explore.stored import StoredMap
-    from pilotwave.sweep import SweepInterrupted, hooks
+    from pilotwave.sweep import SweepInterrupted
+    from storecheck import interrupt_after_chunks
 
     spec = make_spec(["B=1:9:4", "A=0:2:4"], sigma=8, r=15, t_end=60.0, preset="paper")
     path = tmp_path / "part.zarr"
-    written = []
-
-    def stop_after_two():
-        written.append(1)
-        if len(written) == 2:
-            raise KeyboardInterrupt
-
-    monkeypatch.setattr(hooks, "after_chunk_written", stop_after_two)
+    interrupt_after_chunks(monkeypatch, 2)
     with pytest.raises(SweepInterrupted):
         run_sweep(spec, path, progress=False, chunk_size=4)
     st = StoredMap.open(path)
@@ -318,8 +312,12 @@ def test_overlays_follow_the_closed_forms():
     assert out["label"] == ["r = r_c"]
     B, A = np.array(out["xs"][0]), np.array(out["ys"][0])
     np.testing.assert_allclose(A * B, 14.0 * 9.0 / 8.0, rtol=1e-12)
-    assert overlay_lines("B", "A", {"sigma": 8.0, "r": 15.0}, "full", "walker",
-                         (0.05, 10.0), (0.0, 2.0))["xs"] == []      # not at rest: no r_c
+    walker = overlay_lines("B", "A", {"sigma": 8.0, "r": 15.0}, "full", "walker",
+                           (0.05, 10.0), (0.0, 2.0))   # as the paper's Fig. 6(b): r_c drawn too
+    np.testing.assert_allclose(np.array(walker["xs"][0]) * np.array(walker["ys"][0]),
+                               14.0 * 9.0 / 8.0, rtol=1e-12)
+    assert overlay_lines("B", "A", {"sigma": 8.0, "r": 15.0}, "lowmemory", "stationary",
+                         (0.05, 10.0), (0.0, 2.0))["xs"] == []      # eq. 5 is the full model's
     out = overlay_lines("x0", "X0", {"sigma": 8.0, "r": 10.0, "A": 1.0, "B": 5.0}, "full",
                         "custom", (0.0, 1.0), (-5.0, 5.0))
     assert sorted(ys[0] for ys in out["ys"]) == [-3.0, 3.0]

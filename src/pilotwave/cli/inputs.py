@@ -85,7 +85,9 @@ def is_pilotwave_samples(path: Path) -> bool:
             with open(path) as f:
                 return f.readline().startswith("time,x,")
         if path.suffix == ".nc":
-            with xr.open_dataset(path, engine="h5netcdf") as ds:
+            import xarray  # heavy: imported only when a NetCDF file is in the way
+
+            with xarray.open_dataset(path, engine="h5netcdf") as ds:
                 return "pilotwave_version" in ds.attrs
     except Exception:  # noqa: BLE001 - unreadable: not ours
         return False

@@ -114,7 +114,8 @@ def image_data(colour: np.ndarray, hovered: Mapping[str, np.ndarray], xc: np.nda
 def overlay_lines(x: str, y: str, fixed: Mapping[str, float], model: str, ic: str,
                   xlim: tuple[float, float], ylim: tuple[float, float]
                   ) -> dict[str, list]:
-    """The r = r_c curve (paper eq. 5; full model started at rest, (sigma, r) or (A, B) axes)
+    """The r = r_c curve (paper eq. 5; full model started at rest or as a free walker, as
+    ``plot.maps.shows_stability_curve`` decides; (sigma, r) or (A, B) axes)
     and the free-walker speeds X0 = +-sqrt(r - 1) on maps with an X0 axis."""
     out: dict[str, list] = {"xs": [], "ys": [], "label": []}
     ds = xr.Dataset(attrs={**{k: float(v) for k, v in fixed.items()}, "model": model,
