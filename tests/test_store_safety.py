@@ -21,6 +21,7 @@ import pytest
 from pilotwave.cli import main
 from pilotwave.sweep import make_spec, open_store, run_sweep_report
 from pilotwave.sweep import hooks
+from storecheck import assert_same_bytes, interrupt_after_chunks, snapshot as files
 
 GRID = ["--vary", "A=0.5:2:6", "--vary", "B=1:3:4", "--sigma", "10", "--r", "10",
         "--t-end", "50", "--chunk-size", "4"]
@@ -41,24 +42,6 @@ def one_line_error(rc, err, code=2):
 
 def grid_spec():
     return make_spec(["A=0.5:2:6", "B=1:3:4"], sigma=10, r=10, t_end=50.0)
-
-
-def files(path: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
-
-
-def same_store(a: Path, b: Path) -> None:
-    """Every object byte for byte, the root metadata up to its ``created`` time."""
-    fa, fb = files(a), files(b)
-    assert fa.keys() == fb.keys(), set(fa) ^ set(fb)
-    for k in fa:
-        if k == "zarr.json":
-            ja, jb = json.loads(fa[k]), json.loads(fb[k])
-            ja["attributes"].pop("created")
-            jb["attributes"].pop("created")
-            assert ja == jb
-        else:
-            assert fa[k] == fb[k], k
 
 
 @pytest.fixture(scope="module")
@@ -212,7 +195,7 @@ def test_a_second_writer_is_refused_naming_the_holder_or_waits(tmp_path, capsys,
         assert rc == 0 and json.loads(out)["computed"] == N_POINTS, err
     finally:
         lock.release()
-    same_store(store, reference)
+    assert_same_bytes(store, reference)
 
 
 def run_cli_process(args, env):
@@ -265,7 +248,7 @@ def crowd(tmp_path, reference, n: int, delay: float) -> None:
             assert k % 2 == 0 and rc == 2 and "in use by another writer" in err, (k, rc, err)
     assert computed == 4 * missing
     assert len(log.read_text().split()) == missing        # each missing chunk computed once
-    same_store(store, reference)
+    assert_same_bytes(store, reference)
     assert not list(tmp_path.glob(".crowd.zarr.creating-*"))
 
 
@@ -354,7 +337,7 @@ def test_every_corruption_is_detected_and_repaired(tmp_path, capsys, reference, 
         for i in chunks:
             assert f"chunk {i}:" in err and "recomputing" in err, (kind, err)
     assert js["repaired"], js
-    same_store(store, reference)
+    assert_same_bytes(store, reference)
     rc, out, err = cli(["verify", store, "--json"], capsys)
     assert rc == 0 and json.loads(out)["intact"], (kind, out, err)
 
@@ -366,7 +349,7 @@ def test_verify_repair_needs_no_sweep_options(tmp_path, capsys, reference):
     flip_byte(store / "maxima_X/c/3/0/0")
     rc, out, err = cli(["verify", store, "--repair"], capsys)
     assert rc == 0 and "chunk 0:" in out and "chunk 3:" in out and "8 trajectories recomputed" in out
-    same_store(store, reference)
+    assert_same_bytes(store, reference)
     assert cli(["verify", store], capsys)[0] == 0
 
 
@@ -387,14 +370,7 @@ def test_an_unfinished_store_is_drawn_as_such(tmp_path, capsys, monkeypatch):
     from pilotwave.sweep import SweepInterrupted
 
     store = tmp_path / "half.zarr"
-    written = []
-
-    def stop_after_two():
-        written.append(1)
-        if len(written) == 2:
-            raise KeyboardInterrupt
-
-    monkeypatch.setattr(hooks, "after_chunk_written", stop_after_two)
+    interrupt_after_chunks(monkeypatch, 2)
     with pytest.raises(SweepInterrupted):
         run_sweep_report(grid_spec(), store, chunk_size=4, progress=False)
     rc, out, err = cli(["plot", store, "--out", tmp_path / "half.png"], capsys)
@@ -480,4 +456,4 @@ def test_a_full_disk_names_the_store_and_how_to_resume(tmp_path, capsys, monkeyp
     monkeypatch.setattr(ZarrStore, "write", real)
     rc, out, err = cli(["sweep", *GRID, "--store", store, "--json"], capsys)
     assert rc == 0 and json.loads(out)["computed"] == 16
-    same_store(store, reference)
+    assert_same_bytes(store, reference)

@@ -33,6 +33,7 @@ from pilotwave.sweep import (CREATED_ATTR, ChunkPlan, SpecMismatchError, StoreEr
 from pilotwave.sweep import hooks
 from pilotwave.sweep.progress import BarProgress, NoProgress, make_progress
 from pilotwave.sweep.store import STORED, stored_dtype
+from storecheck import assert_same_store, snapshot
 
 # 6 x 4 = 24 points in 6 chunks of one row (4 points) each; t_end small: classes do not matter
 GRID = ["--vary", "A=0.5:2:6", "--vary", "B=1:3:4", "--sigma", "10", "--r", "10",
@@ -71,37 +72,6 @@ def done_count(store: Path) -> int:
     if not d.is_dir():
         return 0
     return sum(1 for p in d.iterdir() if not p.name.endswith(".partial"))
-
-
-def snapshot(store: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(store)): p.read_bytes() for p in sorted(store.rglob("*")) if p.is_file()}
-
-
-def assert_same_store(a: Path, b: Path) -> None:
-    """All data variables and coordinates bitwise equal, all attributes equal except the
-    creation time; and every stored object byte for byte (root metadata: except `created`)."""
-    da, db = open_store(a), open_store(b)
-    assert set(da.variables) == set(db.variables)
-    for v in da.variables:
-        x, y = da[v].values, db[v].values
-        assert x.dtype == y.dtype and x.shape == y.shape, v
-        assert x.tobytes() == y.tobytes(), f"{v} differs"
-        assert json.dumps(da[v].attrs, default=str) == json.dumps(db[v].attrs, default=str), v
-
-    def strip(attrs):
-        return {k: v for k, v in attrs.items() if k != CREATED_ATTR}
-
-    assert strip(da.attrs) == strip(db.attrs)
-    fa, fb = snapshot(a), snapshot(b)
-    assert fa.keys() == fb.keys()
-    for k in fa:
-        if k == "zarr.json":
-            ja, jb = json.loads(fa[k]), json.loads(fb[k])
-            ja["attributes"].pop(CREATED_ATTR)
-            jb["attributes"].pop(CREATED_ATTR)
-            assert ja == jb
-        else:
-            assert fa[k] == fb[k], k
 
 
 @pytest.fixture(scope="module")
