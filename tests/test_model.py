@@ -322,7 +322,14 @@ def test_huge_X0_is_rejected():
 
 
 def test_huge_t_end_without_samples_stops_on_the_step_budget():
-    s = SolverSettings(preset="default", rtol=1e-6, atol=1e-9, max_steps=1000)
+    # with the step cap (default preset) no budget reaches t = 1e300: refused up front
+    capped = SolverSettings(preset="default", rtol=1e-6, atol=1e-9, max_steps=1000)
+    with pytest.raises(ParameterError, match="cannot be reached"):
+        trajectory(Params(10.0, 10.0, 1.0, 5.0), InitialCondition("custom", X0=1.0),
+                   t_end=1e300, dt_out=None, preset=capped)
+    # without it (max step t_end/10, as ode45) the kernel stops on its budget, exactly
+    s = SolverSettings(preset="paper", rtol=1e-3, atol=1e-6, linear_step_cap=False,
+                       max_steps=1000)
     tr = trajectory(Params(10.0, 10.0, 1.0, 5.0), InitialCondition("custom", X0=1.0),
                     t_end=1e300, dt_out=None, preset=s)
     assert int(tr.feature("status")) == L.STATUS_MAX_STEPS
