@@ -89,7 +89,8 @@ def is_pilotwave_samples(path: Path) -> bool:
 
             with xarray.open_dataset(path, engine="h5netcdf") as ds:
                 return "pilotwave_version" in ds.attrs
-    except Exception:  # noqa: BLE001 - unreadable: not ours
+    except (OSError, ValueError, KeyError, TypeError):  # unreadable or not ours (a narrower
+        # catch than Exception: a NameError here once made every NetCDF file "not ours")
         return False
     return False
 
