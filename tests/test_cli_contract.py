@@ -1,4 +1,4 @@
-"""The command-line contract (DESIGN Sec. 6) at its edges: bad paths and values are one-line
+"""The command-line contract (docs/cli.md) at its edges: bad paths and values are one-line
 exit-2 errors, outputs are never replaced silently, --json is strict JSON, and switching the
 Lyapunov exponent off never changes a class."""
 

@@ -9,7 +9,8 @@ import pytest
 
 from pilotwave.errors import ParameterError
 from pilotwave.model import FULL, LOWMEMORY, InitialCondition, Params
-from pilotwave.model.disorder import (DisorderedModel, disordered, ensemble, model_from_spec,
+from pilotwave.analysis.ensemble import ensemble
+from pilotwave.model.disorder import (DisorderedModel, disordered, model_from_spec,
                                       parse_disorder, potential_force, realisation,
                                       well_value)
 from pilotwave.model.multimode import multimode_model
@@ -176,7 +177,7 @@ SEEDS, STRENGTHS = [0, 1, 2], [0.0, 0.6]
 
 def test_sweep_over_seed_and_strength_equals_per_point_models():
     from pilotwave.analysis import RunConfig, evaluate_points
-    from pilotwave.model.disorder import ensemble_summary
+    from pilotwave.analysis.ensemble import ensemble_summary
     from pilotwave.sweep import make_spec, run_sweep
 
     spec = make_spec(["strength=0,0.6", "seed=0:2:3"], sigma=10, r=10, A=1, B=5, ic="walker",
@@ -278,7 +279,7 @@ def test_cli_sweep_over_seed(capsys, tmp_path):
 def test_ensemble_msd_exponent_through_the_sweep_engine():
     """MSD and its exponent from the stored displacements: the mean of the squares over seeds,
     2 for ballistic (runaway) walkers, and refused for a dataset without displacements."""
-    from pilotwave.model.disorder import ensemble_summary
+    from pilotwave.analysis.ensemble import ensemble_summary
     from pilotwave.solvers.layout import checkpoint_times
     from pilotwave.sweep import make_spec, run_sweep
 
@@ -305,7 +306,7 @@ def test_cli_ensemble_table_json_plot_and_errors(capsys, tmp_path):
     import json
 
     from pilotwave.cli import main
-    from pilotwave.model.disorder import ensemble_summary
+    from pilotwave.analysis.ensemble import ensemble_summary
     from pilotwave.sweep import open_store
 
     def cli(args):

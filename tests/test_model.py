@@ -1,7 +1,7 @@
-"""Tests for pilotwave.model: initial conditions (DESIGN Sec. 1), validation at the boundary,
+"""Tests for pilotwave.model: initial conditions (docs/models.md), validation at the boundary,
 and the right-hand sides against their Jacobians.
 
-References are independent of the code under test: the ICs are written out from DESIGN Sec. 1,
+References are independent of the code under test: the ICs are written out from docs/models.md,
 the Jacobian-vector products are checked against central finite differences of ``rhs`` and
 against ``model.jacobian``, and the hypothesis test only accepts a valid result or a
 ``ParameterError``.

@@ -3,7 +3,8 @@
 References are independent of the kernel: scipy's ``solve_ivp`` (DOP853, rtol = atol = 1e-12)
 for trajectories, the closed-form free walker, numpy's eigenvalues of ``model.FULL.jacobian``
 for growth rates (not ``pilotwave.stability``), and a fixed-step DP5 written out in this file,
-with and without compensated summation, for the round-off trap of DESIGN Sec. 3.
+with and without compensated summation, for the round-off trap of docs/architecture.md
+("Compensated update").
 
 Growth measurements project the deviation from the trough, d(t) = y(t) - (pi/B, 0, 0, 0), on
 the left eigenvector w of the most unstable eigenvalue lambda: for the linearised dynamics
@@ -304,7 +305,7 @@ def test_roundoff_departure_paper_preset():
       (5, 2.2, 1, 0.5)  1.016  t* = 90  (92)
     The growth rate itself (slope between 1e-12 and 1e-6) is still right; the early departure
     is the round-off amplified to a larger seed while the step is large (failure mode (b) of
-    DESIGN Sec. 3 / presets.py). With the step cap the same tolerances are physical
+    docs/architecture.md "Step cap" / presets.py). With the step cap the same tolerances are physical
     (``test_step_cap_makes_loose_tolerances_physical``).
     """
     early = {}
@@ -370,8 +371,8 @@ def fixed_step_dp5(y, p, h, n_steps, every, kahan):
 
 @pytest.mark.parametrize("pt", [(10.0, 5.75, 1.0, 5.0), (10.0, 6.0, 1.0, 5.0)])
 def test_lost_increments_without_compensation(pt):
-    """Failure mode (a), DESIGN Sec. 3: with steps of 0.02 the increment h X ~ 1e-18 is below
-    half an ulp of x ~ 0.63 and an uncompensated DP5 never leaves the trough (within 1.6 times
+    """Failure mode (a) of docs/architecture.md, "Compensated update": with steps of 0.02 the
+    increment h X ~ 1e-18 is below half an ulp of x ~ 0.63 and an uncompensated DP5 never leaves the trough (within 1.6 times
     the physical departure time); the same DP5 with Kahan summation departs at the physical
     rate (measured 1.074 and 1.051 Re(lambda)), and so does the kernel forced to h <= 0.02.
     (At h = 0.05 the uncompensated solver leaves, late: measured 0.71 and 0.74 Re(lambda).)"""

@@ -17,7 +17,8 @@ import numba
 import numpy as np
 
 from . import __version__
-from .errors import ParameterError, check_range
+from .config import DT_OUT, RING, T_END, WINDOW, as_ic, check_times
+from .errors import ParameterError
 from .model import InitialCondition, Model, Params, get_model
 from .solvers import layout as L
 from .solvers.batch import integrate_batch
@@ -29,34 +30,11 @@ from .solvers.presets import SolverSettings, max_step_for, resolve_settings
 if TYPE_CHECKING:
     import xarray as xr
 
-DEFAULT_T_END = 2000.0
-DEFAULT_DT_OUT = 0.1
-DEFAULT_WINDOW = 0.5     # the analysis window is the second half of the run
-DEFAULT_RING = 64        # local maxima of X kept per trajectory for the period test
-
-
-def as_ic(ic: str | InitialCondition | None, x0: float | None = None, X0: float | None = None,
-          perturbation: float = 0.0) -> InitialCondition:
-    if isinstance(ic, InitialCondition):
-        return ic
-    return InitialCondition(kind=ic or "stationary", x0=x0, X0=X0, perturbation=perturbation)
-
-
-def check_times(t_end: float, dt_out: float | None, window: float) -> tuple[float, float, float]:
-    """Validate the time grid; returns (t_end, dt_out, t_window)."""
-    t_end = check_range("t_end", t_end, gt=0.0)
-    if dt_out is not None:
-        dt_out = check_range("dt_out", dt_out, gt=0.0)
-        if dt_out > t_end:
-            raise ParameterError("dt_out", dt_out, f"must be <= t_end = {t_end:g}")
-        if t_end / dt_out > 5e7:  # 5e7 samples of a 4-D state are 1.6 GB, allocated up front
-            raise ParameterError("dt_out", dt_out, f"gives more than 5e7 samples up to t_end = "
-                                 f"{t_end:g}; use a larger --dt-out")
-    window = check_range("window", window, ge=0.0)
-    if not window < 1.0:
-        raise ParameterError("window", window, "must be in [0, 1): the fraction of the run "
-                             "skipped before the analysis window starts")
-    return t_end, (0.0 if dt_out is None else dt_out), window * t_end
+# the defaults live in pilotwave.config; these names are kept for existing imports
+DEFAULT_T_END = T_END
+DEFAULT_DT_OUT = DT_OUT
+DEFAULT_WINDOW = WINDOW
+DEFAULT_RING = RING
 
 
 @dataclass(frozen=True)

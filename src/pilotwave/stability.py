@@ -381,7 +381,7 @@ class StabilityResult:
     polynomial: CharacteristicPolynomial
 
     def to_json(self) -> dict[str, Any]:
-        """A JSON-ready dict (DESIGN Sec. 6); NaN becomes null."""
+        """A JSON-ready dict (docs/cli.md, "JSON output"); NaN becomes null."""
         return {
             "model": self.model, "k": self.k, "parameters": self.params.as_dict(),
             "eigenvalues": [[float(z.real), float(z.imag)] for z in self.eigenvalues],

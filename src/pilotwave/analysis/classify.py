@@ -1,4 +1,6 @@
-"""Behaviour classification: one pure function of the features (paper Sec. IV, DESIGN Sec. 4).
+"""Behaviour classification: one pure function of the features (paper Sec. IV).
+
+See docs/architecture.md, "Features and classification".
 
 Every threshold lives in ``Thresholds`` with the reason for its value. The features are stored
 beside the class, so a map can be re-classified with other thresholds without integrating again
@@ -8,9 +10,10 @@ beside the class, so a map can be re-classified with other thresholds without in
 from __future__ import annotations
 
 import enum
-from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from ..config import Thresholds  # noqa: F401  (re-exported: its old home)
 
 
 class Behavior(enum.IntEnum):
@@ -103,43 +106,6 @@ COLORS = {
 }
 
 
-@dataclass(frozen=True)
-class Thresholds:
-    # max |X| on the window below which the particle is at rest. At rtol 1e-3 (ode45's
-    # default) a stable trough sits at |X| ~ 1e-6 to 2e-5 (integrator noise); any unsteady
-    # state of this system has |X| of order 0.1 or more. 1e-3 is 50x above the noise floor.
-    stationary_velocity: float = 1e-3
-    # Lyapunov exponent above which a non-periodic trajectory is chaotic. The window estimate
-    # of a periodic or quasi-periodic orbit is |lambda| < ~0.005 (the tangent vector's O(1)
-    # oscillation over a window of 1000); the paper's chaotic walkers have lambda >= ~0.05.
-    chaos_lyapunov: float = 0.02
-    # A non-periodic, non-chaotic (quasi-periodic) orbit that moves more than this many
-    # wavelengths on the window is a runaway walker, otherwise a back-and-forth walker.
-    runaway_wavelengths: float = 4.0
-    # ... or whose time-mean velocity on the window exceeds this fraction of max |X|: the
-    # motion is then mostly one way (a back-and-forth walker's mean velocity over a window of
-    # several oscillations is ~ 0). This decides short windows, over which even a free walker
-    # crosses fewer than runaway_wavelengths wavelengths, and periodic orbits in a nearly flat
-    # potential (B -> 0), whose shift per period is below the return tolerance of a wavelength;
-    # over the default window such walkers are runaway by the other rules anyway.
-    runaway_mean_speed: float = 0.5
-    # |mean velocity| of a free (B = 0 or no oscillation) walker that counts as a net drift.
-    drift_velocity: float = 1e-3
-    # late/early ratio of max |X| below which the motion is still decaying (a long transient).
-    decay_ratio: float = 0.5
-    # a steady walker has velocity oscillations below this fraction of its speed.
-    steady_ripple: float = 1e-3
-
-    def __post_init__(self) -> None:
-        from ..errors import check_range
-
-        for k, v in asdict(self).items():
-            object.__setattr__(self, k, check_range(f"threshold {k}", v, ge=0.0))
-
-    def as_attrs(self) -> dict[str, float]:
-        return {f"threshold_{k}": v for k, v in asdict(self).items()}
-
-
 def classify(f: dict[str, np.ndarray], thresholds: Thresholds = Thresholds()) -> tuple[np.ndarray, np.ndarray]:
     """Classes and flags from features (arrays of any common shape).
 
@@ -218,10 +184,6 @@ def classify(f: dict[str, np.ndarray], thresholds: Thresholds = Thresholds()) ->
     beh[ended] = Behavior.failed
     beh[ended & ((why & Flag.unbounded) != 0)] = Behavior.diverged
     return beh, flags
-
-
-def behavior_name(code: int) -> str:
-    return Behavior(int(code)).name
 
 
 def cf_attrs() -> dict[str, object]:

@@ -3,26 +3,26 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
 from ..errors import ParameterError, as_float_array
 from ..model import InitialCondition, Model, Params, get_model
-from ..simulation import DEFAULT_DT_OUT, DEFAULT_RING, DEFAULT_T_END, DEFAULT_WINDOW, check_times, run_batch
+from ..config import N_MAXIMA_STORED, RunConfig, point_ic, return_tolerance
+from ..simulation import DEFAULT_RING, run_batch
 from ..solvers import layout as L
 from ..budget import check_step_budget
 from ..solvers.batch import kernel_for
-from ..solvers.presets import SolverSettings, max_step_for, resolve_settings
+from ..solvers.presets import max_step_for
 from .classify import REASON_FLAGS, Flag, Thresholds, classify, failure_flags
-from .periodicity import period_tests, return_tolerance, wavelength_of
+from .periodicity import period_tests, wavelength_of
 
 SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
 # quantities of a disordered model's realisation, swept only with a ``+disorder[...]`` model:
 # they override the strength p[offset] and the seed p[offset + 1] of the packed vector (one
 # compiled rhs serves every realisation), so the model's own strength/seed are defaults.
 DISORDER_SWEEPABLE = ("seed", "strength")
-N_MAXIMA_STORED = 16    # local maxima of X kept per point (bifurcation diagrams)
 
 # Scalar outputs per point, in storage order, with units/meaning for the store's attributes.
 OUTPUTS: dict[str, str] = {
@@ -51,79 +51,6 @@ OUTPUTS: dict[str, str] = {
     "t_final": "time the integration ended (t_end, or the exit time with early_exit)",
     "steps_accepted": "accepted steps", "steps_rejected": "rejected steps",
 }
-
-
-# the analysis window must span at least this many output intervals (the sample means, the
-# x range and the period test need a few samples and maxima; with one sample every trajectory
-# would look stationary)
-MIN_WINDOW_SAMPLES = 10
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    """Everything about a run except the swept/fixed physical quantities."""
-
-    model: str | Model = "full"
-    ic: str = "stationary"
-    perturbation: float = 0.0
-    t_end: float = DEFAULT_T_END
-    window: float = DEFAULT_WINDOW
-    dt_out: float = DEFAULT_DT_OUT
-    settings: SolverSettings = field(default_factory=resolve_settings)
-    # True: the Lyapunov exponent of every trajectory (a full exponent map, ``--lyapunov all``).
-    # False (default, ``--lyapunov needed``): only where the class rests on it (see
-    # ``evaluate_points``); the classes are the same, the variational equations double the state
-    lyapunov: bool = False
-    thresholds: Thresholds = field(default_factory=Thresholds)
-    # stop a trajectory once it is on a periodic orbit (return distance below a tenth of the
-    # classifier's tolerance over >= 5 periods) and complete its window features from the orbit
-    early_exit: bool = False
-
-    def __post_init__(self) -> None:
-        get_model(self.model)
-        if not isinstance(self.settings, SolverSettings):
-            raise ParameterError("settings", self.settings, "must be a SolverSettings "
-                                 "(pilotwave.solvers.resolve_settings(preset, rtol, atol))")
-        if not isinstance(self.thresholds, Thresholds):
-            raise ParameterError("thresholds", self.thresholds, "must be a Thresholds")
-        for name in ("lyapunov", "early_exit"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ParameterError(name, getattr(self, name), "must be True or False")
-            object.__setattr__(self, name, bool(getattr(self, name)))  # np.bool_ -> bool (JSON)
-        if self.dt_out is None:
-            raise ParameterError("dt_out", None, "must be a number > 0")
-        InitialCondition(kind=self.ic, X0=0.0 if self.ic == "custom" else None)
-        check_times(self.t_end, self.dt_out, self.window)
-        if (1.0 - self.window) * self.t_end < MIN_WINDOW_SAMPLES * self.dt_out:
-            raise ParameterError("window", self.window, f"leaves (1 - window) * t_end = "
-                                 f"{(1.0 - self.window) * self.t_end:.3g} for the analysis, less "
-                                 f"than {MIN_WINDOW_SAMPLES} output intervals dt_out = "
-                                 f"{self.dt_out:g}: too short to classify")
-
-    @property
-    def t_window(self) -> float:
-        return self.window * self.t_end
-
-    def as_attrs(self) -> dict[str, object]:
-        attrs: dict[str, object] = {
-            "model": get_model(self.model).name, "initial_condition": self.ic, "perturbation": self.perturbation,
-            "t_end": self.t_end, "window_fraction": self.window, "t_window": self.t_window,
-            "dt_out": self.dt_out, "lyapunov_computed": int(self.lyapunov),
-            "early_exit": int(self.early_exit),
-            "return_tolerance": return_tolerance(self.settings.rtol),
-        }
-        attrs.update(self.settings.as_attrs())
-        attrs.update(self.thresholds.as_attrs())
-        return attrs
-
-
-def point_ic(config: RunConfig, x0: float | None, X0: float | None) -> InitialCondition:
-    if config.ic == "custom":
-        return InitialCondition("custom", x0=x0, X0=0.0 if X0 is None else X0,
-                                perturbation=config.perturbation)
-    if x0 is not None or X0 is not None:
-        raise ParameterError("ic", config.ic, "x0/X0 can only be set (or swept) with --ic custom")
-    return InitialCondition(config.ic, perturbation=config.perturbation)
 
 
 def prepare(points: dict[str, np.ndarray], config: RunConfig):
@@ -316,7 +243,7 @@ def last_maxima_X(rings: np.ndarray, n_max: np.ndarray, k: int = N_MAXIMA_STORED
 
 def classify_point(params: Params, ic: InitialCondition | str = "stationary",
                    config: RunConfig = RunConfig()) -> dict[str, object]:
-    """Classify one trajectory; returns the ``classify --json`` dictionary (DESIGN Sec. 6)."""
+    """Classify one trajectory; returns the ``classify --json`` dictionary (docs/cli.md, "JSON output")."""
     from .classify import Behavior, flag_names
 
     if not isinstance(params, Params):

@@ -14,12 +14,13 @@ import numpy as np
 
 from ..errors import check_range
 from ..model import InitialCondition, Params, get_model
-from ..simulation import as_ic, trajectory
+from ..config import T_END, as_ic
+from ..simulation import trajectory
 from ..solvers.presets import resolve_settings
 
 
 def lyapunov_two_trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
-                            model: str = "full", t_end: float = 2000.0, window: float = 0.5,
+                            model: str = "full", t_end: float = T_END, window: float = 0.5,
                             d0: float = 1e-8, segment: float = 1.0,
                             preset: str = "reference") -> float:
     """Largest Lyapunov exponent over [window * t_end, t_end] from two nearby trajectories."""

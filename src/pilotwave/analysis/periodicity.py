@@ -1,4 +1,6 @@
-"""Period test on the return map of the local maxima of the velocity (DESIGN Sec. 4).
+"""Period test on the return map of the local maxima of the velocity.
+
+See docs/architecture.md, "Features and classification".
 
 At a local maximum of X the state is a point of the Poincare section X' = 0. A periodic orbit
 returns to the same section point after ``p`` maxima, with x shifted by an integer number ``n``
@@ -11,6 +13,8 @@ import math
 
 import numba as nb
 import numpy as np
+
+from ..config import return_tolerance  # noqa: F401  (re-exported: its old home)
 
 MAX_PERIOD = 24     # longest period, in maxima, that is tested
 MIN_PAIRS = 3       # a period must be confirmed by at least this many returns
@@ -100,17 +104,6 @@ def period_tests(rings, n_maxima, wavelengths, tol, out) -> None:
         return
     for j in range(rings.shape[0]):
         out[j] = period_test(rings[j], int(n_maxima[j]), float(wavelengths[j]), float(tol))
-
-
-def return_tolerance(rtol: float) -> float:
-    """Return-map tolerance tied to the integrator's rtol.
-
-    A converged periodic orbit repeats to about the global error, a few hundred rtol at worst
-    over a window of ~10^3 oscillations; 100 rtol is used, floored at 1e-5 (slowly attracting
-    orbits need not converge further within t = 2000) and capped at 0.05 (at rtol 1e-3, the
-    ode45 default, returns scatter by ~1e-2).
-    """
-    return float(min(0.05, max(1e-5, 100.0 * rtol)))
 
 
 def wavelength_of(B: np.ndarray | float) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Command-line interface: thin wrappers that parse, validate and call the API.
 
-Bad input exits with code 2 and one line on stderr, never a traceback (DESIGN Sec. 6).
+Bad input exits with code 2 and one line on stderr, never a traceback (docs/cli.md, "Bad input").
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from ..config import PRESET, T_END
 from . import options as o
 from .app import app
 
@@ -16,11 +17,11 @@ def animate(
     out: Annotated[Path, typer.Option("--out", help="animation file: .gif (Pillow) or .mp4 (ffmpeg)")],
     sigma: o.SigmaRequired, r: o.RRequired, A: o.ARequired, B: o.BRequired,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
-    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0,
+    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = T_END,
     t_start: Annotated[Optional[float], typer.Option("--t-start", help="first frame time (default t_end - 50)")] = None,
     frames: Annotated[int, typer.Option("--frames", help="number of frames")] = 200,
     fps: Annotated[int, typer.Option("--fps", help="frames per second")] = 20,
-    preset: o.Preset = "default",
+    preset: o.Preset = PRESET,
     model: Annotated[str, typer.Option("--model", help="full (eq. 3): the only model whose state holds the wave field")] = "full",
 ) -> None:
     """Animate x_d(t) and the wave field h(x, t) (full model, W = cos)."""

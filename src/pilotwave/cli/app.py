@@ -43,7 +43,7 @@ def _root() -> None:
 
 
 def emit_json(obj: dict[str, Any]) -> None:
-    """Print exactly one JSON object on stdout (the --json contract of DESIGN Sec. 6).
+    """Print exactly one JSON object on stdout (the --json contract, docs/cli.md).
 
     Strict JSON: a non-finite number (no period, no exponent, a diverged run) is ``null``, as
     ``json.loads`` of any language expects, never the bare ``NaN``/``Infinity`` of Python."""

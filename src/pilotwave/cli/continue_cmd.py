@@ -12,7 +12,7 @@ import typer
 
 from ..errors import ParameterError
 from .app import app
-from .inputs import check_figure_path, check_store_path
+from .inputs import check_figure_path
 from .options import A, B, R, Model, Sigma, params_from
 
 
@@ -54,6 +54,8 @@ def continue_(
         if curve_points < 2:
             raise ParameterError("curve-points", curve_points, "must be >= 2")
         curve_spec = (name2, lo2, hi2, curve_points)
+    from ..sweep.access import check_store_path  # inside: the sweep layer loads xarray, zarr
+
     check_store_path(out)
     if out.suffix != ".zarr":
         raise ParameterError("out", str(out), "must end in .zarr")

@@ -10,7 +10,7 @@ import typer
 
 from ..errors import ParameterError
 from .app import app, emit_json
-from .inputs import check_figure_path, open_sweep_store, warn_unfinished
+from .inputs import check_figure_path, warn_unfinished
 
 
 @app.command()
@@ -25,7 +25,8 @@ def ensemble(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Bounded fraction, MSD growth exponent and mean speed over the realisations of a sweep."""
-    from ..model.disorder import ensemble_summary
+    from ..analysis.ensemble import ensemble_summary
+    from ..sweep.access import open_sweep_store
     from ..plot import save
     from ..plot.ensemble import localisation_figure
 

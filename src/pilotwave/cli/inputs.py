@@ -35,9 +35,6 @@ def enclosing_store(path: Path) -> Path | None:
 
 
 SAMPLE_SUFFIXES = (".nc", ".csv", ".zarr")
-# names that say "a file of another kind": refused as a sweep store (always a Zarr directory)
-NOT_A_STORE_SUFFIXES = (".nc", ".nc4", ".netcdf", ".h5", ".hdf5", ".csv", ".json", ".txt",
-                        ".npy", ".npz") + FIGURE_SUFFIXES
 
 
 def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
@@ -95,31 +92,6 @@ def is_pilotwave_samples(path: Path) -> bool:
     return False
 
 
-def check_store_path(path: Path) -> Path:
-    """``path`` if it can name a sweep store (a Zarr directory, not a NetCDF/CSV/figure file)."""
-    if path.suffix.lower() in NOT_A_STORE_SUFFIXES:
-        raise ParameterError("store", str(path), "is a Zarr directory: name it *.zarr, not "
-                             f"*{path.suffix}")
-    return path
-
-
-def check_intact(store: Path) -> None:
-    """The named error, with the repair command, when a sweep store fails verification (a
-    deleted, altered or moved chunk, or edited metadata: docs/sweeps.md, "Integrity")."""
-    from ..sweep.integrity import REPAIR_HINT, verify
-    from ..sweep.store import STORE_FORMAT, StoreError, group_attrs, store_kind
-
-    if store_kind(store) != "sweep" or group_attrs(store).get("pilotwave_format") != STORE_FORMAT:
-        return   # a store of an earlier format has no digests: read as it is
-    try:
-        damage = verify(store)
-    except StoreError as exc:
-        raise ParameterError("store", str(store), str(exc)) from None
-    if damage:
-        raise ParameterError("store", str(store), f"is damaged: {damage.describe()}; repair it "
-                             f"with: {REPAIR_HINT} {store}")
-
-
 def done_fraction(ds: xr.Dataset) -> tuple[int, int, float]:
     """(chunks done, chunks, fraction of the grid's points computed) of a sweep Dataset."""
     import numpy as np
@@ -142,22 +114,3 @@ def warn_unfinished(store: Path, ds: xr.Dataset) -> float:
                          f"chunks ({100 * points:.1f}% of the points) computed; the rest is drawn "
                          "as 'not computed' (rerun its sweep command to finish it)\n")
     return points
-
-
-def open_sweep_store(store: Path) -> xr.Dataset:
-    """The sweep Dataset of ``store`` (lazily), or the named error when it is missing or is not
-    a readable pilotwave sweep store."""
-    from ..plot import open_sweep
-
-    if not store.exists():
-        raise ParameterError("store", str(store), "does not exist")
-    check_intact(store)
-    try:
-        ds = open_sweep(store)
-    except Exception as exc:  # not a Zarr store, or not a pilotwave sweep
-        why = " ".join(str(exc).split())[:200] or type(exc).__name__
-        raise ParameterError("store", str(store), f"is not a readable sweep store ({why})") from None
-    if "behavior" not in ds:
-        raise ParameterError("store", str(store), "is not a sweep store (no 'behavior' variable: "
-                             "samples of `pilotwave simulate --out`?)")
-    return ds

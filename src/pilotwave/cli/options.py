@@ -1,4 +1,4 @@
-"""Option declarations shared by the commands (one definition each, DESIGN Sec. 6)."""
+"""Option declarations shared by the commands (one definition each, docs/cli.md)."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ import typer
 
 from ..errors import ParameterError
 from .app import app
-from .inputs import check_figure_path, open_sweep_store, warn_unfinished
+from .inputs import check_figure_path, warn_unfinished
 
 KINDS = ("behavior", "velocity", "bifurcation")
 SPELLINGS = {"behaviour": "behavior"}   # both spellings of the help's own word
@@ -25,6 +25,7 @@ def plot(
 ) -> None:
     """Draw a behaviour map, an |<X>| map or a bifurcation diagram of a sweep store."""
     from ..plot import map_figure, save
+    from ..sweep.access import open_sweep_store  # inside: xarray and zarr are slow to import
 
     kind = SPELLINGS.get(kind, kind)
     if kind not in KINDS:

@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from ..config import PRESET, T_END
 from . import options as o
 from .app import app, emit_json
 
@@ -17,8 +18,8 @@ def reproduce(
     quick: Annotated[bool, typer.Option("--quick", help="coarse grids (32 x 32 maps); measured times: README.md, \"Times\"")] = False,
     only: Annotated[Optional[list[str]], typer.Option("--only", help="figure name, e.g. fig5 (repeatable)")] = None,
     grid: Annotated[Optional[int], typer.Option("--grid", help="cap every axis at N points (tests)")] = None,
-    t_end: o.TEnd = 2000.0,
-    preset: o.Preset = "default",
+    t_end: o.TEnd = T_END,
+    preset: o.Preset = PRESET,
     early_exit: o.EarlyExit = False,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="dask address or local:N")] = None,
     report: Annotated[Optional[Path], typer.Option("--report", help="where to write the reproduction report (Markdown) [default: OUT/report.md]")] = None,

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from ..config import DT_OUT, PRESET, T_END, WINDOW
 from . import options as o
 from .app import app, emit_json
 from .inputs import check_figure_path, check_samples_path
@@ -17,8 +18,8 @@ def simulate(
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
-    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
-    preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
+    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = T_END, dt_out: o.DtOut = DT_OUT,
+    preset: o.Preset = PRESET, rtol: o.Rtol = None, atol: o.Atol = None,
     max_step: o.MaxStep = None, max_steps: o.MaxSteps = None,
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
@@ -118,9 +119,9 @@ def classify(
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
-    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
-    preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
-    max_step: o.MaxStep = None, max_steps: o.MaxSteps = None, window: o.Window = 0.5,
+    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = T_END, dt_out: o.DtOut = DT_OUT,
+    preset: o.Preset = PRESET, rtol: o.Rtol = None, atol: o.Atol = None,
+    max_step: o.MaxStep = None, max_steps: o.MaxSteps = None, window: o.Window = WINDOW,
     lyapunov: o.Lyapunov = "needed", no_lyapunov: o.NoLyapunov = False,
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,

@@ -1,4 +1,4 @@
-"""`pilotwave stability`: linear stability of the stationary state x = k pi/B (DESIGN Sec. 6)."""
+"""`pilotwave stability`: linear stability of the stationary state x = k pi/B (docs/cli.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""`pilotwave sweep`: a 1-3 dimensional parameter sweep into a resumable Zarr store (DESIGN Sec. 5-6)."""
+"""`pilotwave sweep`: a 1-3 dimensional parameter sweep into a resumable Zarr store.
+
+See docs/sweeps.md and docs/cli.md.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +11,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from ..simulation import DEFAULT_DT_OUT, DEFAULT_T_END, DEFAULT_WINDOW
+from ..config import DT_OUT as DEFAULT_DT_OUT, PRESET, T_END as DEFAULT_T_END, WINDOW as DEFAULT_WINDOW
 from . import options as o
 from .app import app, emit_json
 
@@ -27,7 +30,7 @@ def sweep(
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", perturbation: o.Perturbation = 0.0,
     t_end: o.TEnd = DEFAULT_T_END, dt_out: o.DtOut = DEFAULT_DT_OUT,
-    window: o.Window = DEFAULT_WINDOW, preset: o.Preset = "default",
+    window: o.Window = DEFAULT_WINDOW, preset: o.Preset = PRESET,
     rtol: o.Rtol = None, atol: o.Atol = None, max_step: o.MaxStep = None,
     max_steps: o.MaxSteps = None,
     lyapunov: o.Lyapunov = "needed", no_lyapunov: o.NoLyapunov = False,
@@ -49,7 +52,7 @@ def sweep(
     """
     from ..errors import check_range
     from ..sweep import ClusterOptions, SweepInterrupted, SweepStopped, make_spec, run_sweep_report
-    from .inputs import check_store_path
+    from ..sweep.access import check_store_path
 
     check_store_path(Path(store))
 

@@ -9,7 +9,7 @@ from typing import Mapping
 
 from ..analysis import RunConfig, Thresholds
 from ..model import get_model
-from ..simulation import DEFAULT_DT_OUT, DEFAULT_WINDOW
+from ..config import DT_OUT as DEFAULT_DT_OUT, WINDOW as DEFAULT_WINDOW
 from ..solvers.presets import resolve_settings
 from ..sweep import SweepSpec
 

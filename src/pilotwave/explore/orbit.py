@@ -17,7 +17,7 @@ from typing import Mapping
 import numpy as np
 
 from ..analysis import Behavior, RunConfig, Thresholds, evaluate_points, flag_names
-from ..analysis.evaluate import point_ic
+from ..config import point_ic
 from ..model import Params, get_model
 from ..model.full import wave_field
 from ..plot.trajectory import decimate

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
+from ..config import T_END
 from ..errors import ParameterError
 from ..sweep import SweepSpec, make_spec
 
@@ -32,7 +33,7 @@ DEFAULTS: dict[str, str] = {
     "model": "full", "wave": "", "modes": "", "decay": "", "ic": "stationary",
     "x_axis": "B", "x_min": "0.05", "x_max": "10", "y_axis": "A", "y_min": "0", "y_max": "2",
     "resolution": "64", "A": "1", "B": "5", "sigma": "8", "r": "15", "x0": "", "X0": "0",
-    "t_end": "2000", "preset": "paper", "colour": "behavior",
+    "t_end": f"{T_END:g}", "preset": "paper", "colour": "behavior",
 }
 
 
@@ -59,7 +60,7 @@ class MapRequest:
     x: AxisRange                    # horizontal
     y: AxisRange                    # vertical
     fixed: Mapping[str, float] = field(default_factory=dict)
-    t_end: float = 2000.0
+    t_end: float = T_END
     preset: str = "paper"
 
     def spec(self) -> SweepSpec:

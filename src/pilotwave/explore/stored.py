@@ -21,6 +21,7 @@ from ..errors import ParameterError
 from ..plot.maps import orient, swept_dims
 from ..solvers.presets import SolverSettings
 from ..sweep import SweepSpec, linspace_axis, values_axis
+from ..sweep.access import open_sweep_store
 from .jobs import MAP_FIELDS
 
 
@@ -57,8 +58,6 @@ class StoredMap:
 
     @classmethod
     def open(cls, path: Path) -> "StoredMap":
-        from ..cli.inputs import open_sweep_store
-
         ds = open_sweep_store(Path(path))
         spec = spec_from_store(ds)
         dims = swept_dims(ds)

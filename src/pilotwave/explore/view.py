@@ -23,6 +23,7 @@ from bokeh.events import Tap
 
 from ..analysis import Behavior
 from ..errors import ParameterError
+from ..sweep.access import check_store_path
 from . import figures as F
 from .jobs import GATE, MapRunner, MapSnapshot
 from .orbit import Orbit, compute_orbit
@@ -30,8 +31,6 @@ from .request import (AXES, COLOURS, DEFAULTS, ICS, MODELS, PRESETS, WAVES, MapR
                       parse_form)
 from .stored import StoredMap
 
-NUMERIC = ("x_min", "x_max", "y_min", "y_max", "resolution", "A", "B", "sigma", "r", "x0", "X0",
-           "t_end", "modes", "decay")
 LABELS = {"x_min": "horizontal min", "x_max": "horizontal max", "y_min": "vertical min",
           "y_max": "vertical max", "resolution": "resolution (points per axis, <= 256)",
           "x0": "x0 (custom IC; blank: pi/B)", "X0": "X0 (custom IC)", "t_end": "t_end",
@@ -504,7 +503,6 @@ class ExploreView:
         self.save_msg.object = text(f"writing {html.escape(path)} (the sweep engine, resumable) ...")
 
         def work() -> None:
-            from ..cli.inputs import check_store_path
             from ..sweep import run_sweep_report
 
             try:

@@ -5,10 +5,10 @@ from __future__ import annotations
 from ..errors import ParameterError
 from .base import Model
 from .full import FULL, equilibrium, free_walker, free_walker_speed
+from .disorder import model_from_spec
 from .lowmemory import LOWMEMORY
 from .params import IC_KINDS, InitialCondition, Params
-
-MODELS: dict[str, Model] = {m.name: m for m in (FULL, LOWMEMORY)}
+from .registry import MODELS
 
 
 def get_model(name: str | Model) -> Model:
@@ -21,8 +21,6 @@ def get_model(name: str | Model) -> Model:
     if name in MODELS:
         return MODELS[name]
     if isinstance(name, str) and (name.startswith("multimode") or "+disorder[" in name):
-        from .disorder import model_from_spec
-
         return model_from_spec(name)
     raise ParameterError("model", name, "must be full, lowmemory or multimode[...] "
                          "(optionally +disorder[...])")

@@ -1,9 +1,9 @@
-"""Physical parameters and initial-condition rules (paper Sec. II, DESIGN Sec. 1)."""
+"""Physical parameters and initial-condition rules (paper Sec. II; docs/models.md)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -61,7 +61,7 @@ def require_positive_B(B: float) -> float:
 
 @dataclass(frozen=True)
 class InitialCondition:
-    """An initial-condition rule, named as in the paper and DESIGN Sec. 1.
+    """An initial-condition rule, named as in the paper (docs/models.md, "Initial conditions").
 
     ``stationary``: (pi/B, 0, 0, 0), the trough equilibrium; ``pi/B`` is computed in double
         precision and nothing is added, so the round-off in sin(B*pi/B) ~ 1e-16 is the only
@@ -74,7 +74,6 @@ class InitialCondition:
     x0: float | None = None
     X0: float | None = None
     perturbation: float = 0.0
-    extra: dict = field(default_factory=dict, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         if self.kind not in IC_KINDS:

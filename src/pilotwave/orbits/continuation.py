@@ -303,7 +303,7 @@ def period_doubled_start(problem: OrbitProblem, p: np.ndarray, sp: SpecialPoint,
     v /= np.linalg.norm(v)
     doubled = OrbitProblem(problem.model, 2 * problem.n_shift, 2 * problem.segments,
                            problem.rtol, problem.atol)
-    m, n = problem.segments, problem.model.dim
+    m = problem.segments
     starts = [ys[i] for i in range(m)]
     second = [flow(problem.model, p, y, T, tangent=False).y for y in starts]
     # perturb along the flow of v: segment i of the second lap carries -(M_i v) ~ the sign flip

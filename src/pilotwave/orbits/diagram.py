@@ -3,7 +3,6 @@ a brute-force bifurcation diagram of the same transect (docs/continuation.md).""
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np

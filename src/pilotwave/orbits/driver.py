@@ -16,7 +16,7 @@ from ..stability import eigenvalues
 from .continuation import BranchSink, Continuation, ContinuationPoint, Settings, SpecialPoint, \
     period_doubled_start
 from .hopf import hopf_orbit_guess, hopf_point
-from .orbit import PeriodicOrbit, find_periodic, initial_unknowns, seed_from_trajectory
+from .orbit import PeriodicOrbit, find_periodic, seed_from_trajectory
 from .shooting import OrbitProblem, param_index, resolve_model
 from .store import BranchStore, BranchWriter
 

@@ -25,8 +25,8 @@ STATUS_UNDERFLOW = 2
 STATUS_MAX_STEPS = 3
 STATUS_NAMES = ("ok", "non-finite", "step underflow", "step budget exhausted")
 
-# Dormand & Prince (1980) RK5(4)7M: nodes, stage weights, 5th-order weights, error weights
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+# Dormand & Prince (1980) RK5(4)7M: stage weights, 5th-order weights, error weights (the flow
+# is autonomous, so the nodes c_i are not needed)
 _A = np.array([
     [0, 0, 0, 0, 0, 0],
     [1 / 5, 0, 0, 0, 0, 0],

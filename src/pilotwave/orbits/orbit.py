@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import T_END
 from ..errors import ParameterError
 from ..model import InitialCondition, Model, Params
 from .floquet import Floquet, floquet
@@ -88,11 +89,12 @@ class PeriodicOrbit:
 
 
 def seed_from_trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
-                         model: str | Model = "full", t_end: float = 2000.0) -> OrbitGuess:
+                         model: str | Model = "full", t_end: float = T_END) -> OrbitGuess:
     """A guess from a simulated trajectory: its last local maximum of X (a point on the
     section X' = 0), the period and the shift in wavelengths from the period test of the
     classification features (analysis.periodicity)."""
-    from ..analysis.periodicity import period_test, return_tolerance, wavelength_of
+    from ..analysis.periodicity import period_test, wavelength_of
+    from ..config import return_tolerance
     from ..simulation import trajectory
 
     model = resolve_model(model)
@@ -129,7 +131,7 @@ def initial_unknowns(problem: OrbitProblem, p: np.ndarray, y0: np.ndarray, T: fl
 
 def find_periodic(params: Params, guess: OrbitGuess | str | InitialCondition = "stationary", *,
                   model: str | Model = "full", segments: int = 1,
-                  t_end: float = 2000.0) -> PeriodicOrbit:
+                  t_end: float = T_END) -> PeriodicOrbit:
     """Solve for a periodic orbit near ``guess`` by (multiple) shooting with Newton.
 
     ``guess`` is an ``OrbitGuess`` or an initial condition (``"stationary"``, ``"walker"`` or an

@@ -19,18 +19,21 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import find_peaks
 
 from .. import __version__
 from ..analysis import Behavior, RunConfig, classify_point
 from ..analysis.periodicity import signed_wavelengths
 from ..model import Params
+from ..sweep.access import open_sweep
 from ..solvers import resolve_settings
 from ..stability import analyze, critical_r
 from .recipes import FIGURES, MapPanel
+from .runner import curve, dip_and_peak, run_map, store_path
 
 NAMED = [  # (figure panel, (A, B, sigma, r), the paper's words)
     ("3(d)", (1, 5, 8, 15), "back_and_forth"),
@@ -80,8 +83,6 @@ class Run:
         self.opts, self.names = opts, set(names)
 
     def map(self, fig: str, label: str):
-        from .reproduce import run_map, store_path
-
         panel = _panel(fig, label)
         if fig in self.names or store_path(self.opts, panel).exists():
             return run_map(panel, self.opts)
@@ -336,7 +337,6 @@ def _lowest_runaway(B: np.ndarray, v: np.ndarray, beh: np.ndarray, lo: float, hi
 
 
 def section_bragg(lines: list[str], claims: list[Claim], run: Run) -> None:
-    from .reproduce import _curve, dip_and_peak
 
     walker, rest = run.map("fig7", "c"), run.map("fig7", "c0")
     if walker is None or rest is None:
@@ -344,12 +344,12 @@ def section_bragg(lines: list[str], claims: list[Claim], run: Run) -> None:
     lines += ["## Bragg-like dips (Fig. 7)", ""]
     local: list[Claim] = []
     for name, ds in (("X0 = sqrt(r-1)", walker), ("X0 = 0", rest)):
-        B, v, beh = _curve(ds)
+        B, v, beh = curve(ds)
         bf = B[beh == Behavior.back_and_forth]
         lines.append(f"- {name}: |<X>|/sqrt(r-1) ranges {np.nanmin(v):.3f}-{np.nanmax(v):.3f}; "
                      f"back-and-forth (zero mean velocity) at B in "
                      f"{_ranges(bf, B)}; classes {_fmt_fr(_fractions(beh))}.")
-    B, v, beh = _curve(walker)
+    B, v, beh = curve(walker)
     fr = _fractions(beh)
     bf = B[beh == Behavior.back_and_forth]
     near15 = bool(np.any(np.abs(bf - 1.5) < 0.2))
@@ -365,8 +365,7 @@ def section_bragg(lines: list[str], claims: list[Claim], run: Run) -> None:
     local.append(Claim("Fig. 7(c, d)", "a smaller second dip of the walker curve near B = 3 (runaway walkers)",
                        judged(ok), f"deepest dip among runaway walkers at {fmt(b_dip)} (whole-run "
                        f"sample mean, the paper's); time mean on the window: lowest at {fmt(b_tm)}"))
-    Br, vr, behr = _curve(rest)
-    from scipy.signal import find_peaks
+    Br, vr, behr = curve(rest)
 
     dips, _ = find_peaks(-np.nan_to_num(vr, nan=0.0), prominence=0.05)
     local.append(Claim("Fig. 7(c)", "X0 = 0: several dips and a complex structure",
@@ -448,10 +447,6 @@ ARCHITECTURE_QUOTE = ("Quoted from docs/architecture.md (measured 2026-12-15 on 
 def section_tolerance(lines: list[str], opts) -> None:
     """Cell-by-cell agreement between stores of the same map at other presets, when the output
     folder holds them (``reproduce --preset paper`` into the same folder); else the quote."""
-    from dataclasses import replace
-
-    from .reproduce import store_path
-    from ..plot import open_sweep
 
     lines += ["## Integrator tolerance", "",
               "Started on a trough with round-off only, and with intermingled basins, a map's "

@@ -1,4 +1,4 @@
-"""Localisation statistics of a disorder ensemble (``disorder.ensemble_summary``) as curves."""
+"""Localisation statistics of a disorder ensemble (``analysis.ensemble.ensemble_summary``) as curves."""
 
 from __future__ import annotations
 

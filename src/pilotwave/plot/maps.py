@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
+from ..sweep.access import open_sweep  # noqa: F401  (re-exported: its old home)
 from .style import (behavior_cmap, behavior_handles, ic_kind, new_figure, not_computed_handle,
                     param_text, root_figure, styled, symbol)
 
@@ -42,16 +43,6 @@ FREE_WALKER_STYLE = dict(color="k", lw=1.2, ls="-")
 
 # --------------------------------------------------------------------------------------------
 # dataset handling
-
-
-def open_sweep(path: str | os.PathLike[str]) -> xr.Dataset:
-    """Open a stored sweep (Zarr directory, or NetCDF file) for plotting."""
-    path = os.fspath(path)
-    if os.path.isfile(path) and path.endswith((".nc", ".nc4", ".netcdf")):
-        return xr.open_dataset(path)
-    from ..sweep import open_store
-
-    return open_store(path)
 
 
 def clean(ds: xr.Dataset) -> xr.Dataset:

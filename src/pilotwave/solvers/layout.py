@@ -1,4 +1,6 @@
-"""Indices of the per-trajectory feature vector that the kernel fills (DESIGN Sec. 4).
+"""Indices of the per-trajectory feature vector that the kernel fills.
+
+See docs/architecture.md, "Features and classification".
 
 The kernel writes plain float64 vectors (numba-friendly); these names make them readable.
 """

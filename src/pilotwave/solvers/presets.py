@@ -1,4 +1,6 @@
-"""Solver settings: tolerance presets and the step-size cap (DESIGN Sec. 3).
+"""Solver settings: tolerance presets and the step-size cap.
+
+See docs/architecture.md, "The integrator".
 
 ``paper``     mirrors MATLAB ode45's defaults (rtol 1e-3, atol 1e-6, max step t_end/10): the
               set-up of the paper's figures, round-off growth near an equilibrium included.

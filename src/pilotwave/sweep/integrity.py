@@ -21,7 +21,6 @@ loop recomputes exactly those: the repaired store is bitwise the uninterrupted o
 from __future__ import annotations
 
 import asyncio
-import hashlib
 import shutil
 import tempfile
 from dataclasses import dataclass, field
@@ -29,31 +28,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import zarr
 
-DIGEST_VAR = "chunk_digest"
-HASH_ATTR = "spec_sha256"
+from ._zarr import async_array, sync
+from .plan import ChunkPlan
+from .schema import (CREATED_ATTR, DIGEST_VAR, DONE_SLAB, DONE_VAR, HASH_ATTR, STORED,  # noqa: F401
+                     StoreError, attrs_hash, chunk_digest, disk_names, read_attrs, stored_dtype)
+from .spec import spec_from_json
+from .template import create
+
 REPAIR_HINT = "pilotwave verify --repair"
-
-
-def chunk_digest(index: int, data: dict[str, np.ndarray], names: tuple[str, ...],
-                 dtypes: dict[str, np.dtype]) -> np.int64:
-    """BLAKE2b-64 of chunk ``index``'s results (NaNs hashed as one NaN: Zarr does not store a
-    chunk of fill values only and reads it back as the canonical NaN)."""
-    h = hashlib.blake2b(digest_size=8)
-    h.update(int(index).to_bytes(8, "little"))
-    for n in names:
-        a = np.ascontiguousarray(data[n], dtype=dtypes[n])
-        if a.dtype.kind == "f":
-            a = np.where(np.isnan(a), np.nan, a)
-        h.update(a.tobytes())
-    return np.frombuffer(h.digest(), dtype="<i8")[0]
-
-
-def attrs_hash(attrs: dict[str, Any], skip: tuple[str, ...]) -> str:
-    from .spec import canonical_json
-
-    body = {k: v for k, v in attrs.items() if k not in skip + (HASH_ATTR,)}
-    return hashlib.sha256(canonical_json(body).encode()).hexdigest()
 
 
 @dataclass
@@ -120,8 +104,6 @@ def restore_metadata(path: Path, template: Path) -> None:
 def read_done(done_array: Any, n_chunks: int, damage: Damage) -> np.ndarray:
     """The done flags as booleans; an unreadable or invalid flag is damage (not done)."""
     out = np.zeros(n_chunks, dtype=bool)
-    from .store import DONE_SLAB
-
     for start in range(0, n_chunks, DONE_SLAB):
         stop = min(n_chunks, start + DONE_SLAB)
         try:
@@ -145,18 +127,15 @@ async def _read_all(arrays: dict[str, Any], region: tuple[slice, ...]) -> list[A
                                 return_exceptions=True)
 
 
-def check_chunks(store: Any, done: np.ndarray, damage: Damage) -> None:
-    """Compare every done chunk's data with its digest (``store``: an open ``ZarrStore``)."""
-    from zarr.core.sync import sync
-
-    from .store import STORED, stored_dtype
-
-    arrays = {n: store._arrays[n]._async_array for n in STORED}
+def check_chunks(stored: dict[str, Any], digests: Any, plan: ChunkPlan, done: np.ndarray,
+                 damage: Damage) -> None:
+    """Compare every done chunk's data with its digest (``stored``: the zarr arrays of the
+    stored variables by name, ``digests``: the ``chunk_digest`` array)."""
+    arrays = {n: async_array(stored[n]) for n in STORED}
     dtypes = {n: stored_dtype(n) for n in STORED}
-    digests = store._digest
     for i in np.flatnonzero(done):
         i = int(i)
-        chunk = store.plan[i]
+        chunk = plan[i]
         values = sync(_read_all(arrays, chunk.region))
         bad = [n for n, v in zip(arrays, values) if isinstance(v, BaseException)]
         if bad:
@@ -174,8 +153,6 @@ def check_chunks(store: Any, done: np.ndarray, damage: Damage) -> None:
 
 def with_template(spec: Any, plan: Any, chunk_size: int, created: str):
     """A context manager giving the path of a freshly built template of the store."""
-    from .store import create
-
     class _T:
         def __enter__(self) -> Path:
             self._dir = tempfile.mkdtemp(prefix="pilotwave-template-")
@@ -195,10 +172,6 @@ def verify(path: Path, spec: Any = None, repair: bool = False) -> Damage:
     store's lock) the metadata is restored from the template and every damaged chunk's done
     flag cleared, so that running the sweep recomputes those chunks. Raises ``StoreError`` when
     the store's attributes cannot even say which sweep it holds."""
-    from .plan import ChunkPlan
-    from .spec import spec_from_json
-    from .store import CREATED_ATTR, StoreError, ZarrStore, read_attrs
-
     path = Path(path)
     attrs = read_attrs(path)
     if spec is None:
@@ -223,9 +196,12 @@ def verify(path: Path, spec: Any = None, repair: bool = False) -> Damage:
         if repair and damage.metadata:
             restore_metadata(path, template)
     try:
-        store = ZarrStore(path, spec, plan, attrs, resumed=True)
-        done = read_done(store._done, plan.n_chunks, damage)
-        check_chunks(store, done, damage)
+        group = zarr.open_group(str(path), mode="r+", zarr_format=3)
+        disk = disk_names(spec)
+        done_flags = group[disk[DONE_VAR]]
+        done = read_done(done_flags, plan.n_chunks, damage)
+        check_chunks({n: group[disk[n]] for n in STORED}, group[disk[DIGEST_VAR]], plan, done,
+                     damage)
     except Exception as exc:  # noqa: BLE001 - metadata too damaged to read anything
         if repair:  # the metadata was restored: nothing should stop the reads
             raise StoreError(path, f"store {path} is damaged beyond repair ({exc}); replace "
@@ -235,5 +211,5 @@ def verify(path: Path, spec: Any = None, repair: bool = False) -> Damage:
     if repair:
         clear = np.flatnonzero(done) if damage.coordinates else sorted(damage.chunks)
         for i in clear:
-            store._done[int(i)] = 0
+            done_flags[int(i)] = 0
     return damage

@@ -71,7 +71,7 @@ class SweepReport:
     damage: Any = None       # integrity.Damage: what a resume found damaged (and recomputed)
 
     def to_json(self) -> dict[str, Any]:
-        """The ``pilotwave sweep --json`` object (DESIGN Sec. 6)."""
+        """The ``pilotwave sweep --json`` object (docs/cli.md, "JSON output")."""
         rate = self.computed / self.elapsed_s if self.elapsed_s > 0 else None
         return {
             "store": self.store, "trajectories": self.trajectories, "computed": self.computed,

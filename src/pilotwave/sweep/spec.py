@@ -21,10 +21,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..analysis import SWEEPABLE, RunConfig, Thresholds
-from ..analysis.evaluate import point_ic, prepare
+from ..analysis.evaluate import prepare
 from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from ..model import Params, get_model
-from ..simulation import DEFAULT_DT_OUT, DEFAULT_T_END, DEFAULT_WINDOW
+from ..config import DT_OUT as DEFAULT_DT_OUT, T_END as DEFAULT_T_END, WINDOW as DEFAULT_WINDOW, point_ic
 from ..budget import check_step_budget, with_budget
 from ..solvers.presets import resolve_settings
 

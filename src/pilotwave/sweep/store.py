@@ -1,40 +1,24 @@
 """The sweep store: a Zarr (v3) group written and read through xarray, and its in-memory twin.
 
-Layout (``zarr_format=3``, ``consolidated=False`` everywhere: consolidated metadata is not part
-of the Zarr v3 specification, and region writes never touch metadata):
+What the store holds (names, dtypes, attributes, flags) is ``schema.py``; its creation from a
+lazy template ``template.py``. The Zarr chunks of every variable are the plan's chunks
+(``plan.py``), so a chunk's results are one object per variable.
 
-* one dimension per swept quantity, in the order given, with float64 coordinates;
-* one variable per ``pilotwave.analysis.OUTPUTS`` key over those dimensions (``behavior`` int8
-  with CF ``flag_values``/``flag_meanings``; ``flags`` int16; ``status`` int8; counts int64;
-  the rest float64) and ``maxima_X`` with an extra dimension ``maximum`` (16);
-* ``chunk_done`` (int8, dimension ``chunk``): 1 once chunk ``i`` of the plan is written;
-* ``chunk_digest`` (int64, dimension ``chunk``): chunk ``i``'s digest, written before its flag
-  (``integrity.py``; every array's codecs end with a CRC-32C, and ``spec_sha256`` hashes the
-  root attributes);
-* attributes: the fixed parameters (``sigma``, ``r``, ``A``, ``B``, ``x0``/``X0`` when fixed),
-  ``swept``, ``spec`` (canonical JSON), ``RunConfig.as_attrs()``, ``pilotwave_version``,
-  ``created`` (UTC, ISO 8601) and the chunk layout.
-
-The Zarr chunks of every variable are the plan's chunks (``plan.py``), so a chunk's results are
-one object per variable. Points not yet computed read as NaN (floats) or -1 (integers).
-
-Writes: the store is created once from a lazy (dask) template with ``to_zarr(compute=False)``,
-which writes metadata and coordinates only; each chunk is then written into its region (the
-bytes of ``to_zarr(region=...)``, see ``ZarrStore.write``) and only afterwards its
-``chunk_done`` flag. Zarr's local store writes
-every object atomically (temporary file + rename), so a killed writer leaves complete objects
-plus, at worst, stray ``*.partial`` files, which a resume deletes. One process writes a store at
-a time (``lock.py``: the lock is taken before the store is created, resumed, repaired or
-replaced, and held until ``close``). A resume verifies the store and repairs what is damaged
-(``integrity.verify``). Metadata, including
-``created``, is written once at creation and never again: a resumed store is byte-for-byte the
-store an uninterrupted run of the same command would have written at the same creation time.
+Writes: the store is created once with ``to_zarr(compute=False)``, which writes metadata and
+coordinates only; each chunk is then written into its region (the bytes of
+``to_zarr(region=...)``, see ``ZarrStore.write``) and only afterwards its ``chunk_done`` flag.
+Zarr's local store writes every object atomically (temporary file + rename), so a killed writer
+leaves complete objects plus, at worst, stray ``*.partial`` files, which a resume deletes. One
+process writes a store at a time (``lock.py``: the lock is taken before the store is created,
+resumed, repaired or replaced, and held until ``close``). A resume verifies the store and
+repairs what is damaged (``integrity.verify``). Metadata, including ``created``, is written
+once at creation and never again: a resumed store is byte-for-byte the store an uninterrupted
+run of the same command would have written at the same creation time.
 """
 
 from __future__ import annotations
 
 import asyncio
-import datetime as _dt
 import json
 import math
 import os
@@ -46,180 +30,20 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+import zarr
 
 from .. import __version__
-from ..analysis import OUTPUTS, cf_attrs
-from ..analysis.evaluate import N_MAXIMA_STORED
-from ..errors import ParameterError
-from ..model import get_model
-from ..solvers import layout as L
-from .integrity import DIGEST_VAR, HASH_ATTR, REPAIR_HINT, Damage, attrs_hash, chunk_digest, verify
+from ._zarr import async_array, sync
+from .integrity import REPAIR_HINT, Damage, verify
 from .lock import StoreLock
 from .plan import Chunk, ChunkPlan
-from .spec import LONG_NAMES, SPEC_FORMAT, SweepSpec, x0_rule
-
-STORE_FORMAT = "pilotwave.sweep-store/3"   # 3: CRC-32C on every object, chunk digests, spec_sha256
-MAXIMUM_DIM = "maximum"
-CHECKPOINT_DIM = "checkpoint"
-CHUNK_DIM = "chunk"
-DONE_VAR = "chunk_done"
-MAXIMA_VAR = "maxima_X"
-DISPLACEMENT_VAR = "displacement"
-# stored variables with a trailing dimension of their own: name -> (dimension, length)
-TRAILING: dict[str, tuple[str, int]] = {MAXIMA_VAR: (MAXIMUM_DIM, N_MAXIMA_STORED),
-                                        DISPLACEMENT_VAR: (CHECKPOINT_DIM, L.N_CHECKPOINTS)}
-CREATED_ATTR = "created"   # the only attribute that differs between two runs of the same sweep
-
-_INT8 = ("behavior", "status", "lyapunov_computed")
-_INT16 = ("flags",)
-_INT64 = ("maxima_per_period", "n_maxima", "steps_accepted", "steps_rejected")
-STORED: tuple[str, ...] = tuple(OUTPUTS) + tuple(TRAILING)
-
-
-def stored_dtype(name: str) -> np.dtype:
-    if name in _INT8:
-        return np.dtype(np.int8)
-    if name in _INT16:
-        return np.dtype(np.int16)
-    if name in _INT64:
-        return np.dtype(np.int64)
-    return np.dtype(np.float64)
-
-
-def fill_value(dtype: np.dtype) -> Any:
-    """What a point not computed yet reads as."""
-    return np.nan if np.dtype(dtype).kind == "f" else -1
-
-
-def variable_attrs(name: str, t_end: float | None = None) -> dict[str, Any]:
-    if name == MAXIMA_VAR:
-        return {"long_name": f"the last {N_MAXIMA_STORED} local maxima of X on the window, oldest "
-                             "first, NaN-padded at the start (bifurcation diagrams)"}
-    if name == DISPLACEMENT_VAR:
-        attrs = {"long_name": "x(t_k) - x(0) at the checkpoint times t_k = t_end 2**(k - "
-                              f"{L.N_CHECKPOINTS - 1}), k = 0..{L.N_CHECKPOINTS - 1} (mean-square "
-                              "displacement of ensembles; NaN where the run ended before t_k)"}
-        if t_end is not None:
-            attrs["checkpoint_times"] = L.checkpoint_times(t_end)
-        return attrs
-    attrs: dict[str, Any] = {"long_name": OUTPUTS[name]}
-    if name == "behavior":
-        cf = cf_attrs()
-        cf["description"] = cf.pop("long_name")
-        attrs.update(cf)
-    if stored_dtype(name).kind == "i":
-        attrs["not_computed"] = -1
-    return attrs
-
-
-_IC_RULES = {
-    "full": {"stationary": "(pi/B, 0, 0, 0)", "walker": "(pi/B, sqrt(r-1), sqrt(r-1), r-1)",
-             "custom": "(x0, X0, X0, X0**2)"},
-    "lowmemory": {"stationary": "(pi/B, 0)", "walker": "(pi/B, v*), v* = (r/e) sin v*",
-                  "custom": "(x0, X0)"},
-}
-_GENERIC_RULES = {"stationary": "x = pi/B, every other component 0",
-                  "walker": "the model's free steady walker at x = pi/B",
-                  "custom": "x = x0, X = X0, the other components by the model's custom rule"}
-
-
-def ic_rule(spec: SweepSpec) -> str:
-    """The initial-condition rule in words, e.g. ``stationary: (x, X, Y, Z) = (pi/B, 0, 0, 0)``."""
-    model = get_model(spec.config.model)
-    ic = spec.config.ic
-    x0 = {"pi/B": "pi/B per point", "swept": "swept", "fixed": "fixed"}[x0_rule(spec)]
-    if ic == "walker":
-        x0 = "pi/B per point"
-    if model.name in _IC_RULES:
-        text = "(" + ", ".join(model.variables) + ") = " + _IC_RULES[model.name][ic]
-    else:
-        text = _GENERIC_RULES[ic]
-    extra = f", X offset {spec.config.perturbation!r}" if spec.config.perturbation else ""
-    return f"{ic}: {text}, x0 {x0}{extra}"
-
-
-def root_attrs(spec: SweepSpec, plan: ChunkPlan, chunk_size: int, created: str) -> dict[str, Any]:
-    attrs: dict[str, Any] = {
-        "title": "pilotwave parameter sweep",
-        "pilotwave_format": STORE_FORMAT,
-        "pilotwave_version": __version__,
-        CREATED_ATTR: created,
-        "swept": " ".join(spec.dims),
-    }
-    attrs.update({k: float(v) for k, v in spec.fixed.items()})
-    attrs.update(spec.config.as_attrs())
-    attrs["model_description"] = get_model(spec.config.model).description
-    attrs["initial_condition_rule"] = ic_rule(spec)
-    attrs["chunk_size"] = int(chunk_size)
-    attrs["chunk_shape"] = [int(c) for c in plan.chunk_shape]
-    attrs["n_chunks"] = plan.n_chunks
-    attrs["spec"] = spec.to_json()
-    attrs[HASH_ATTR] = attrs_hash(attrs, (CREATED_ATTR,))
-    return attrs
-
-
-def utc_now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-class StoreError(ParameterError):
-    """A store that cannot be used for this sweep (the CLI exits with code 2)."""
-
-    def __init__(self, store: object, message: str) -> None:
-        ValueError.__init__(self, message)
-        self.name, self.value, self.allowed = "store", store, message
-
-
-class SpecMismatchError(StoreError):
-    """The store holds another sweep; ``field`` names the first difference."""
-
-    def __init__(self, store: object, field: str, in_store: object, here: object) -> None:
-        self.field, self.in_store, self.here = field, in_store, here
-        super().__init__(store, f"store {store} holds a different sweep: {field} is {in_store} in "
-                                f"the store but {here} in this command; use --overwrite to replace "
-                                "it (or choose another --store)")
-
-
-NAME_ATTR = "pilotwave_name"   # the variable's name, on arrays stored under another name
-
-
-def disk_names(spec: SweepSpec) -> dict[str, str]:
-    """The Zarr array name of every variable and coordinate of ``spec``'s store.
-
-    On a case-insensitive file system (macOS, Windows) arrays named ``x_min`` and ``X_min`` (or
-    the coordinates ``x0`` and ``X0`` of a basin sweep) would be one directory and overwrite each
-    other. A name that equals another ignoring case, and is not all lower case, is stored with
-    trailing underscores (``X_min_``) and its real name in the array's ``pilotwave_name``
-    attribute; ``open_store`` gives the real names back.
-    """
-    names = STORED + tuple(spec.dims) + (DONE_VAR, DIGEST_VAR)
-    taken = {n.lower() for n in names if n == n.lower()}
-    out: dict[str, str] = {}
-    for n in names:
-        d = n
-        if n != n.lower():
-            while d.lower() in taken:
-                d += "_"
-            taken.add(d.lower())
-        out[n] = d
-    return out
-
-
-def dims_of(spec: SweepSpec, name: str) -> tuple[str, ...]:
-    return spec.dims + ((TRAILING[name][0],) if name in TRAILING else ())
-
-
-def shape_of(spec: SweepSpec, name: str) -> tuple[int, ...]:
-    return spec.shape + ((TRAILING[name][1],) if name in TRAILING else ())
-
-
-def chunks_of(plan: ChunkPlan, name: str) -> tuple[int, ...]:
-    return plan.chunk_shape + ((TRAILING[name][1],) if name in TRAILING else ())
-
-
-def coordinate(spec: SweepSpec, name: str) -> xr.Variable:
-    values = np.asarray(spec.coords()[name], dtype=np.float64)
-    return xr.Variable((name,), values, {"long_name": LONG_NAMES[name]})
+from .schema import (CHUNK_DIM, CREATED_ATTR, DIGEST_VAR, DONE_SLAB, DONE_VAR, HASH_ATTR,
+                     MAXIMA_VAR, NAME_ATTR, STORE_FORMAT, STORED, SpecMismatchError, StoreError,
+                     attrs_hash, chunk_digest, coordinate, digest_attrs, dims_of, disk_names,
+                     done_attrs, fill_value, group_attrs, read_attrs, root_attrs, shape_of,
+                     stored_dtype, variable_attrs)
+from .spec import SPEC_FORMAT, SweepSpec
+from .template import create, utc_now
 
 
 class MemoryStore:
@@ -263,9 +87,6 @@ class MemoryStore:
         return bincount(self.arrays["behavior"])
 
 
-DONE_SLAB = 1 << 16   # done flags read at a time: memory bounded whatever the number of chunks
-
-
 def done_slabs(store: "MemoryStore | ZarrStore") -> Iterator[tuple[int, np.ndarray]]:
     """(first chunk index, done flags) of consecutive slabs of at most ``DONE_SLAB`` chunks."""
     n = store.plan.n_chunks
@@ -296,18 +117,6 @@ def digest_of(chunk: Chunk, arrays: dict[str, np.ndarray]) -> np.int64:
     return chunk_digest(chunk.index, data, STORED, {n: stored_dtype(n) for n in STORED})
 
 
-def digest_attrs() -> dict[str, Any]:
-    return {"long_name": "BLAKE2b-64 digest of chunk i's results (its index and the bytes of "
-                         "every variable in storage order, NaNs as one NaN), written before its "
-                         "done flag; checked by `pilotwave verify`"}
-
-
-def done_attrs() -> dict[str, Any]:
-    return {"long_name": "1 once the chunk's results are written (chunk i: the i-th block of "
-                         "chunk_shape in C order over the grid), else 0",
-            "flag_values": np.array([0, 1], dtype=np.int8), "flag_meanings": "missing done"}
-
-
 def bincount(behavior: np.ndarray) -> np.ndarray:
     b = np.asarray(behavior).reshape(-1).astype(np.int64)
     return np.bincount(b[b >= 0], minlength=8)
@@ -318,8 +127,6 @@ class ZarrStore:
 
     def __init__(self, path: str | os.PathLike, spec: SweepSpec, plan: ChunkPlan,
                  attrs: dict[str, Any], resumed: bool) -> None:
-        import zarr
-
         self.path = Path(path)
         self.spec, self.plan, self.attrs, self.resumed = spec, plan, attrs, resumed
         self._group = zarr.open_group(str(self.path), mode="r+", zarr_format=3)
@@ -328,9 +135,9 @@ class ZarrStore:
         self._digest = self._group[DIGEST_VAR]
         self.damage: Damage | None = None   # what a resume found damaged and repaired
         self._arrays = {n: self._group[self._disk[n]] for n in STORED}
-        self._async = ({n: a._async_array for n, a in self._arrays.items()}
-                       if _sync is not None and all(hasattr(a, "_async_array")
-                                                    for a in self._arrays.values()) else None)
+        handles = {n: async_array(a) for n, a in self._arrays.items()}
+        self._async = (handles if sync is not None and all(h is not None for h in handles.values())
+                       else None)
         self._dims = {n: dims_of(spec, n) for n in STORED}
 
     # -- opening -------------------------------------------------------------------------
@@ -394,7 +201,7 @@ class ZarrStore:
         """
         data = {n: arrays[n].reshape(chunk.shape + arrays[n].shape[1:]) for n in STORED}
         if self._async is not None:
-            _sync(_write_all(self._async, chunk.region, data))
+            sync(_write_all(self._async, chunk.region, data))
         else:  # pragma: no cover - another zarr: the public API, one variable at a time
             for n in STORED:
                 self._arrays[n][chunk.region] = data[n]
@@ -423,12 +230,6 @@ class ZarrStore:
         for i in range(0, beh.shape[0], rows):
             total += bincount(beh[i:i + rows])
         return total
-
-
-try:  # zarr's own event-loop runner (zarr >= 3.0)
-    from zarr.core.sync import sync as _sync
-except ImportError:  # pragma: no cover
-    _sync = None
 
 
 async def _write_all(arrays: dict[str, Any], region: tuple[slice, ...],
@@ -502,13 +303,6 @@ def replace_store(path: Path) -> None:
     shutil.rmtree(trash, ignore_errors=True)
 
 
-def group_attrs(path: Path) -> dict[str, Any]:
-    """The attributes of the Zarr v3 group at ``path`` ({} for an array); raises OSError or
-    ValueError when there is no readable ``zarr.json``."""
-    meta = json.loads((path / "zarr.json").read_text())
-    return (meta.get("attributes") or {}) if meta.get("node_type") == "group" else {}
-
-
 def is_sweep_store(path: Path) -> bool:
     """True for a pilotwave sweep store of any format version (never to be replaced by
     anything but a sweep): a Zarr group whose attributes say so, holding only Zarr nodes
@@ -519,19 +313,6 @@ def is_sweep_store(path: Path) -> bool:
         return all(p.is_dir() or p.name == "zarr.json" for p in path.iterdir())
     except (OSError, ValueError, AttributeError):
         return False
-
-
-def read_attrs(path: Path) -> dict[str, Any]:
-    try:
-        attrs = group_attrs(path)
-    except (OSError, ValueError) as exc:
-        raise StoreError(path, f"store {path} is unreadable ({exc}); use --overwrite to replace it"
-                         ) from None
-    if attrs.get("pilotwave_format") != STORE_FORMAT or "spec" not in attrs:
-        raise StoreError(path, f"store {path} is a pilotwave store of another format "
-                               f"({attrs.get('pilotwave_format')!r}, this version writes "
-                               f"{STORE_FORMAT!r}); use --overwrite to replace it")
-    return attrs
 
 
 def check_same_sweep(path: Path, attrs: dict[str, Any], spec: SweepSpec,
@@ -603,71 +384,6 @@ def _describe_axis(a: dict[str, Any]) -> str:
     return f"{a['name']}={shown}" + (f",... ({len(vals)} values)" if len(vals) > 6 else "")
 
 
-def codecs() -> dict[str, Any]:
-    """Every array's bytes-to-bytes codecs: Zarr v3's default Zstandard, then a CRC-32C of the
-    compressed object (checked on every read)."""
-    from zarr.codecs import Crc32cCodec, ZstdCodec
-
-    return {"compressors": (ZstdCodec(level=0, checksum=False), Crc32cCodec())}
-
-
-def create(path: Path, spec: SweepSpec, plan: ChunkPlan, chunk_size: int,
-           created: str | None = None) -> dict[str, Any]:
-    """Write the store's metadata and coordinates (no data) from a lazy dask template
-    (``created``: the creation time to record, default now)."""
-    try:
-        import dask.array as da
-    except ImportError:  # pragma: no cover - dask is installed with pilotwave[distributed]
-        raise StoreError(path, "writing a sweep store needs dask: pip install 'dask[array]'") from None
-    attrs = root_attrs(spec, plan, chunk_size, utc_now() if created is None else created)
-    data: dict[str, xr.Variable] = {}
-    encoding: dict[str, dict[str, Any]] = {}
-    for n in STORED:
-        dtype = stored_dtype(n)
-        shape = shape_of(spec, n)
-        # one dask chunk per variable: the template is never computed, only its metadata written
-        lazy = da.full(shape, fill_value(dtype), dtype=dtype, chunks=shape)
-        data[n] = xr.Variable(dims_of(spec, n), lazy, variable_attrs(n, spec.config.t_end))
-        encoding[n] = {"chunks": chunks_of(plan, n), "fill_value": fill_value(dtype), **codecs()}
-    data[DONE_VAR] = xr.Variable((CHUNK_DIM,), da.zeros(plan.n_chunks, dtype=np.int8,
-                                                        chunks=plan.n_chunks), done_attrs())
-    encoding[DONE_VAR] = {"chunks": (1,), "fill_value": 0, **codecs()}
-    data[DIGEST_VAR] = xr.Variable((CHUNK_DIM,), da.zeros(plan.n_chunks, dtype=np.int64,
-                                                          chunks=plan.n_chunks), digest_attrs())
-    encoding[DIGEST_VAR] = {"chunks": (1,), "fill_value": 0, **codecs()}
-    coords = {d: coordinate(spec, d) for d in spec.dims}
-    for d in spec.dims:
-        encoding[d] = dict(codecs())
-    ds = xr.Dataset(data, coords=coords, attrs=attrs)
-    disk = disk_names(spec)
-    for n, d in disk.items():
-        if d != n:
-            ds[n].attrs[NAME_ATTR] = n
-    ds = ds.rename({n: d for n, d in disk.items() if d != n})
-    encoding = {disk[n]: e for n, e in encoding.items()}
-    # Written beside the target and renamed into place, so that ``path`` is either absent or a
-    # complete template, whenever the process is killed.
-    parent = path.absolute().parent
-    tmp = parent / f".{path.name}.creating-{uuid.uuid4().hex[:12]}"
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        # the caller holds the store's lock: a temporary directory left here is a dead
-        # creator's (a live one would hold the lock)
-        for stale in parent.glob(f".{path.name}.creating-*"):
-            shutil.rmtree(stale, ignore_errors=True)
-        ds.to_zarr(str(tmp), mode="w-", compute=False, zarr_format=3, consolidated=False,
-                   encoding=encoding)
-        if path.is_dir():
-            path.rmdir()  # an empty directory (inspect_path checked)
-        os.rename(tmp, path)
-    except OSError as exc:
-        raise StoreError(path, f"cannot create store {path}: {exc.strerror or exc}") from None
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-    return attrs
-
-
 def remove_partials(path: Path) -> int:
     """Delete temporary files that a killed writer can leave (``*.partial``; the caller holds
     the store's lock, so no live writer owns one)."""
@@ -680,5 +396,5 @@ def remove_partials(path: Path) -> int:
     return n
 
 
-__all__ = ["CREATED_ATTR", "DONE_VAR", "MAXIMA_VAR", "MemoryStore", "STORED", "SPEC_FORMAT",
+__all__ = ["CREATED_ATTR", "DONE_VAR", "MAXIMA_VAR", "MemoryStore", "STORED", "STORE_FORMAT", "SPEC_FORMAT",
            "SpecMismatchError", "StoreError", "ZarrStore", "open_store", "stored_dtype"]
