@@ -54,7 +54,8 @@ def write(tmp_path, monkeypatch, names, rule):
         calls.append(panel.store_name)
         return map_from(panel, rule)
 
-    monkeypatch.setattr(rp, "run_map", fake_map)
+    monkeypatch.setattr(rp, "run_map", fake_map)       # the figures drawn
+    monkeypatch.setattr(report, "run_map", fake_map)   # the stores the report reads
     monkeypatch.setattr(report, "classify_point", lambda p, ic, cfg: {
         "behavior": "irregular", "lyapunov": 0.3, "maxima_per_period": 0, "period": np.nan,
         "wavelengths_per_period": np.nan})

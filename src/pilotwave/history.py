@@ -54,6 +54,7 @@ from numba.extending import get_cython_function_address
 
 from .errors import ParameterError, check_range
 from .model import Params
+from .model.waveforms import DEFAULT_DECAY, spectrum
 
 NEWTON_TOL = 1e-8     # relative Newton correction below which the sums are Taylor-updated
 ORDER = 4             # order of the base scheme (error expansion h^4, h^6, ...)
@@ -129,8 +130,6 @@ def force_of(wave: str, modes: int | None = None, decay: float | None = None,
              exact: bool = False):
     """(force, q) for a named wave form: the M-mode cosine sum of ``waveforms`` (the force
     the multi-mode model integrates), or with ``exact=True`` the exact (J1-based) profile."""
-    from .model.waveforms import DEFAULT_DECAY, spectrum
-
     if exact:
         if wave == "sin":
             return sin_force, np.zeros(1)

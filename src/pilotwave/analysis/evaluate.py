@@ -7,15 +7,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..errors import ParameterError, as_float_array
+from ..errors import ParameterError, as_float_array, check_finite
 from ..model import InitialCondition, Model, Params, get_model
+from ..model.disorder import DisorderedModel, check_seed, check_strength, disordered
 from ..config import N_MAXIMA_STORED, RunConfig, point_ic, return_tolerance
 from ..simulation import DEFAULT_RING, run_batch
 from ..solvers import layout as L
 from ..budget import check_step_budget
 from ..solvers.batch import kernel_for
 from ..solvers.presets import max_step_for
-from .classify import REASON_FLAGS, Flag, Thresholds, classify, failure_flags
+from .classify import REASON_FLAGS, Behavior, Flag, Thresholds, classify, failure_flags, flag_names
 from .periodicity import period_tests, wavelength_of
 
 SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
@@ -71,7 +72,6 @@ def prepare(points: dict[str, np.ndarray], config: RunConfig):
     cols = {k: np.broadcast_to(a, (N,)) for k, a in arrays.items()}
     swept_disorder = [k for k in DISORDER_SWEEPABLE if k in cols]
     if swept_disorder:
-        from ..model.disorder import DisorderedModel
         if not isinstance(model, DisorderedModel):
             k = swept_disorder[0]
             raise ParameterError(k, float(cols[k][0]) if N else None,
@@ -105,9 +105,6 @@ def _realisation(model, p: np.ndarray, cols: dict[str, np.ndarray], j: int,
                  cache: dict[tuple[float, int], Model]) -> tuple[Model, np.ndarray]:
     """Point j's swept strength/seed written into its packed vector p, and the model of that
     realisation (for the step cap, whose Jacobian depends on the potential)."""
-    from ..errors import check_finite
-    from ..model.disorder import check_seed, check_strength, disordered
-
     S = check_strength(float(cols["strength"][j])) if "strength" in cols else model.strength
     n = check_seed(check_finite("seed", cols["seed"][j])) if "seed" in cols else model.seed
     off = int(p[-1])      # DisorderedModel.offset, without packing again
@@ -244,8 +241,6 @@ def last_maxima_X(rings: np.ndarray, n_max: np.ndarray, k: int = N_MAXIMA_STORED
 def classify_point(params: Params, ic: InitialCondition | str = "stationary",
                    config: RunConfig = RunConfig()) -> dict[str, object]:
     """Classify one trajectory; returns the ``classify --json`` dictionary (docs/cli.md, "JSON output")."""
-    from .classify import Behavior, flag_names
-
     if not isinstance(params, Params):
         raise ParameterError("params", params, "must be a pilotwave.model.Params(sigma, r, A, B)")
     ic = ic if isinstance(ic, InitialCondition) else InitialCondition(ic)

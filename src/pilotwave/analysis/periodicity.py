@@ -15,6 +15,7 @@ import numba as nb
 import numpy as np
 
 from ..config import return_tolerance  # noqa: F401  (re-exported: its old home)
+from ..solvers.batch import SMALL_BATCH
 
 MAX_PERIOD = 24     # longest period, in maxima, that is tested
 MIN_PAIRS = 3       # a period must be confirmed by at least this many returns
@@ -97,8 +98,6 @@ def period_test_batch(rings, n_maxima, wavelengths, tol, out):
 def period_tests(rings, n_maxima, wavelengths, tol, out) -> None:
     """``period_test_batch``, or for fewer rows than ``solvers.batch.SMALL_BATCH`` the same
     ``period_test`` row by row in this thread (no parallel kernel to compile for one point)."""
-    from ..solvers.batch import SMALL_BATCH
-
     if rings.shape[0] >= SMALL_BATCH:
         period_test_batch(rings, n_maxima, wavelengths, tol, out)
         return

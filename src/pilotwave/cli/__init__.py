@@ -14,12 +14,7 @@ from ..solvers.cache import announce_compilation
 from .app import app
 from . import commands  # noqa: F401  (registers the commands on ``app``)
 
-try:  # typer >= 0.16 ships its own copy of click
-    from typer._click import exceptions as _cex
-except ImportError:  # pragma: no cover - older typer uses click itself
-    from click import exceptions as _cex
-
-_NO_ARGS = tuple(getattr(_cex, n) for n in ("NoArgsIsHelpError", "NoArgsIsHelp") if hasattr(_cex, n))
+from ._typer import NO_ARGS as _NO_ARGS, click_exceptions as _cex
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -25,6 +25,8 @@ def animate(
     model: Annotated[str, typer.Option("--model", help="full (eq. 3): the only model whose state holds the wave field")] = "full",
 ) -> None:
     """Animate x_d(t) and the wave field h(x, t) (full model, W = cos)."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..errors import ParameterError
     from ..model import get_model
     from ..plot.animate import animate as run
@@ -46,6 +48,8 @@ def animate(
 
 
 def _say(text: str) -> None:
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     import sys
 
     sys.stderr.write(f"pilotwave animate: {text}\n")

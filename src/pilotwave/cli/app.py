@@ -3,30 +3,16 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from typing import Any
 
+import numpy as np
 import typer
 
-def _flags_show_no_value() -> None:
-    """typer's rich help prints a flag's type (``--json <bool>``) as if it took a value; print
-    none for flags and counters, as click's plain help does. (A no-op on a typer without
-    ``TyperOption.display_type_rich``.)"""
-    from typer import core
+from ._typer import flags_show_no_value
 
-    option = getattr(core, "TyperOption", None)
-    original = getattr(option, "display_type_rich", None)
-    if original is None or getattr(original, "_pilotwave", False):
-        return
-
-    def display_type_rich(self, ctx):
-        return None if (self.is_flag or self.count) else original(self, ctx)
-
-    display_type_rich._pilotwave = True  # type: ignore[attr-defined]
-    option.display_type_rich = display_type_rich
-
-
-_flags_show_no_value()
+flags_show_no_value()   # a private typer hook: cli/_typer.py says why
 
 app = typer.Typer(
     name="pilotwave",
@@ -53,9 +39,6 @@ def emit_json(obj: dict[str, Any]) -> None:
 
 def strict_json(o: Any) -> Any:
     """``o`` with numpy scalars and arrays as Python values and non-finite floats as None."""
-    import math
-
-    import numpy as np
 
     if isinstance(o, dict):
         return {k: strict_json(v) for k, v in o.items()}

@@ -36,6 +36,8 @@ def continue_(
 ) -> None:
     """Continue the equilibrium, the Hopf branch and the orbit of a trajectory in one
     parameter; write the branches (as they grow) and optionally draw the diagram."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..orbits.continuation import Settings
     from ..orbits.driver import continue_branches, parse_vary
     from ..orbits.store import BRANCH_FORMAT

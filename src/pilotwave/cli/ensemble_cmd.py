@@ -25,6 +25,8 @@ def ensemble(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Bounded fraction, MSD growth exponent and mean speed over the realisations of a sweep."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..analysis.ensemble import ensemble_summary
     from ..sweep.access import open_sweep_store
     from ..plot import save

@@ -21,6 +21,8 @@ def explore(
     open_browser: Annotated[bool, typer.Option("--open", help="open the page in a browser")] = False,
 ) -> None:
     """Start the interactive web app on HOST:PORT and print its URL (Ctrl-C stops it)."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..errors import ParameterError
 
     if not 0 <= port <= 65535:

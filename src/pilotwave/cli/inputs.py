@@ -3,8 +3,11 @@ sweep stores)."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from ..errors import ParameterError
 
@@ -44,6 +47,8 @@ def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
     Zarr store, a directory of other files or a file pilotwave did not write."""
     if path.suffix not in SAMPLE_SUFFIXES:
         raise ParameterError(option, str(path), f"must end in one of {', '.join(SAMPLE_SUFFIXES)}")
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..sweep.store import is_sweep_store, store_kind
 
     store = enclosing_store(path)
@@ -72,6 +77,8 @@ def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
 def is_pilotwave_samples(path: Path) -> bool:
     """True for trajectory samples that ``simulate --out`` wrote: a Zarr group or NetCDF file
     with a ``pilotwave_version`` attribute and no other files, or a CSV file of its columns."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..sweep.store import group_attrs
 
     try:
@@ -94,8 +101,6 @@ def is_pilotwave_samples(path: Path) -> bool:
 
 def done_fraction(ds: xr.Dataset) -> tuple[int, int, float]:
     """(chunks done, chunks, fraction of the grid's points computed) of a sweep Dataset."""
-    import numpy as np
-
     if "chunk_done" not in ds:
         return 1, 1, 1.0
     flags = np.asarray(ds["chunk_done"].values)
@@ -106,8 +111,6 @@ def done_fraction(ds: xr.Dataset) -> tuple[int, int, float]:
 
 def warn_unfinished(store: Path, ds: xr.Dataset) -> float:
     """Say on stderr how much of an unfinished store is computed; returns the point fraction."""
-    import sys
-
     done, total, points = done_fraction(ds)
     if done < total:
         sys.stderr.write(f"pilotwave: warning: store {store} is unfinished: {done} of {total} "

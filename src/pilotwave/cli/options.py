@@ -7,6 +7,8 @@ from typing import Annotated, Optional
 
 import typer
 
+from ..errors import ParameterError
+
 _PARAM_HELP = {"sigma": "inverse dimensionless mass sigma (> 0)",
                "r": "wave-memory force coefficient r (>= 0)",
                "A": "sinusoidal force amplitude A (>= 0)",
@@ -41,8 +43,6 @@ NoLyapunov = Annotated[bool, typer.Option("--no-lyapunov", hidden=True, help="th
 
 def lyapunov_everywhere(lyapunov: str, no_lyapunov: bool = False) -> bool:
     """``--lyapunov needed|all`` as ``RunConfig.lyapunov`` (True: all)."""
-    from ..errors import ParameterError
-
     if lyapunov not in ("needed", "all"):
         raise ParameterError("--lyapunov", lyapunov, "must be needed or all")
     if no_lyapunov and lyapunov == "all":
@@ -56,7 +56,8 @@ TrajectoryPlot = Annotated[Optional[Path], typer.Option("--plot", help="write a 
 
 def params_from(sigma: float | None, r: float | None, A: float | None, B: float | None):
     """Params from the four options; a missing one is a named error."""
-    from ..errors import ParameterError
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..model import Params
 
     for name, value in (("sigma", sigma), ("r", r), ("A", A), ("B", B)):
@@ -84,7 +85,8 @@ def model_spec(model: str, wave: str | None = None, modes: int | None = None,
     ``--disorder phase:0.3 --seed 7`` appends ``+disorder[kind=phase,strength=0.3,seed=7]``.
     The model is built once here so that bad values fail before any work starts.
     """
-    from ..errors import ParameterError
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..model import get_model
 
     if model not in MODEL_NAMES:

@@ -24,6 +24,8 @@ def plot(
     overlay: Annotated[Optional[list[Path]], typer.Option("--overlay", help="draw the two-parameter curves of a branch store (`pilotwave continue`) on the map (repeatable)")] = None,
 ) -> None:
     """Draw a behaviour map, an |<X>| map or a bifurcation diagram of a sweep store."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..plot import map_figure, save
     from ..sweep.access import open_sweep_store  # inside: xarray and zarr are slow to import
 
@@ -49,6 +51,8 @@ def plot(
 
 def map_axes(ds) -> tuple[str, str]:
     """The (horizontal, vertical) parameters of the map ``map_figure`` draws for ``ds``."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..plot.maps import clean, orient, swept_dims
 
     dims = swept_dims(clean(ds))

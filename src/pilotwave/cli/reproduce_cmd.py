@@ -29,6 +29,8 @@ def reproduce(
     """Regenerate the paper's figures (PNG + PDF) and the report of what pilotwave finds for
     each claim of the paper (OUT/report.md). Progress goes to stderr: a line as each store
     starts and ends, and a bar per store on a terminal."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..paper import reproduce as run
 
     summary = run(out, quick=quick, only=only, grid=grid, t_end=t_end, preset=preset,

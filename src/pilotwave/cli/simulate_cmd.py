@@ -28,6 +28,8 @@ def simulate(
 
     Exits with code 3 (one line on stderr: the reason and the option to change) when the
     integration fails before t_end."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..simulation import as_ic, trajectory
 
     check_outputs(out, overwrite, plot)
@@ -70,6 +72,8 @@ EXIT_FAILED = 3
 def fail(flags: int, t_final: float, steps: int, budget: int) -> None:
     """The one-line exit-3 report of a failed integration (``Behavior.failed``), or nothing for
     a run that diverged (|state| without bound: a result)."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     import sys
 
     from ..analysis.classify import Flag, failure_reason
@@ -96,6 +100,8 @@ def write_outputs(ds, variables, out: Path | None, plot: Path | None) -> None:
     if out is not None:
         write_samples(ds, out)
     if plot is not None:
+        # imported here, not at the top: `pilotwave --help` and the other commands do not load this
+        # work (numpy/xarray/matplotlib)
         from ..plot import save, trajectory_panel
 
         save(trajectory_panel(ds[["x", variables[1]]]), plot)
@@ -130,6 +136,8 @@ def classify(
 
     Exits with code 3 (one line on stderr: the reason and the option to change) when the
     integration fails before t_end (class 'failed')."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..analysis import RunConfig, classify_point
     from ..analysis.periodicity import signed_wavelengths
     from ..simulation import as_ic, trajectory

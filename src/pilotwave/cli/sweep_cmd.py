@@ -50,6 +50,8 @@ def sweep(
 
     Rerunning the same command resumes an interrupted sweep (only missing chunks are computed).
     """
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..errors import check_range
     from ..sweep import ClusterOptions, SweepInterrupted, SweepStopped, make_spec, run_sweep_report
     from ..sweep.access import check_store_path

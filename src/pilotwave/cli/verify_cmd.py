@@ -25,6 +25,8 @@ def verify(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Check a sweep store's checksums, digests and metadata; exit 3 if anything is damaged."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..sweep import run_sweep_report
     from ..sweep.integrity import verify as check
     from ..sweep.spec import spec_from_json

@@ -16,6 +16,8 @@ from typing import Mapping
 from ..config import T_END
 from ..errors import ParameterError
 from ..sweep import SweepSpec, make_spec
+from .command import sweep_command
+from .command import classify_command
 
 AXES = ("A", "B", "sigma", "r", "x0", "X0")        # what a map can have on its axes
 PARAMETERS = ("A", "B", "sigma", "r")              # always needed (swept or fixed)
@@ -70,14 +72,10 @@ class MapRequest:
 
     def sweep_command(self, store: str = "explore.zarr") -> str:
         """The `pilotwave sweep` command that computes this map into ``store``."""
-        from .command import sweep_command
-
         return sweep_command(self.spec(), store)
 
     def classify_command(self, point: Mapping[str, float]) -> str:
         """The `pilotwave classify` command of one cell (``point``: the two axis values)."""
-        from .command import classify_command
-
         return classify_command(self.spec().config, dict(self.fixed) | dict(point))
 
 

@@ -38,6 +38,8 @@ def url_of(host: str, port: int) -> str:
 def warm_up() -> None:
     """Load the compiled kernels from numba's cache (or compile them) before the first map,
     on a thread, through the app's kernel gate."""
+    # imported here: Panel and Bokeh (heavy, optional: pilotwave[explore]) load only when the app
+    # starts
     import numpy as np
 
     from ..analysis import RunConfig, evaluate_points
@@ -54,6 +56,8 @@ def warm_up() -> None:
 
 def make_server(store: Path | None, host: str, port: int):
     """The (not started) Panel server of the app on ``host:port``."""
+    # imported here: Panel and Bokeh (heavy, optional: pilotwave[explore]) load only when the app
+    # starts
     import panel as pn
 
     from .view import ExploreView
@@ -80,6 +84,8 @@ def serve(store: Path | None = None, host: str = "127.0.0.1", port: int = 0,
     url = url_of(host, port)
     echo(f"pilotwave explore: {url}  (Ctrl-C stops it)")
     if open_browser:
+        # imported here: Panel and Bokeh (heavy, optional: pilotwave[explore]) load only when the
+        # app starts
         import webbrowser
 
         webbrowser.open(url)

@@ -30,6 +30,11 @@ from .orbit import Orbit, compute_orbit
 from .request import (AXES, COLOURS, DEFAULTS, ICS, MODELS, PRESETS, WAVES, MapRequest,
                       parse_form)
 from .stored import StoredMap
+from .command import classify_command, sweep_command
+from ..plot import behavior_map, velocity_map
+from .export import map_dataset
+from ..sweep import run_sweep_report
+from ..plot.trajectory import decimate
 
 LABELS = {"x_min": "horizontal min", "x_max": "horizontal max", "y_min": "vertical min",
           "y_max": "vertical max", "resolution": "resolution (points per axis, <= 256)",
@@ -224,8 +229,6 @@ class ExploreView:
 
     def _commands_html(self) -> str:
         """The `pilotwave sweep` command of the map and `classify` of the selected cell."""
-        from .command import classify_command, sweep_command
-
         if self.stored is not None:
             spec, store = self.stored.spec, str(self.stored.path)
         elif self.request is not None:
@@ -458,9 +461,6 @@ class ExploreView:
     # -- leaving with something ---------------------------------------------------------------
     def _png(self) -> io.BytesIO:
         """The current map as a paper-style figure (``pilotwave.plot``)."""
-        from ..plot import behavior_map, velocity_map
-        from .export import map_dataset
-
         buf = io.BytesIO()
         if self.shown is None:
             return buf
@@ -503,8 +503,6 @@ class ExploreView:
         self.save_msg.object = text(f"writing {html.escape(path)} (the sweep engine, resumable) ...")
 
         def work() -> None:
-            from ..sweep import run_sweep_report
-
             try:
                 check_store_path(Path(path))
                 with GATE.background():
@@ -522,8 +520,6 @@ class ExploreView:
 
 
 def _thin(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    from ..plot.trajectory import decimate
-
     return decimate(a, b, max_points=3000)
 
 

@@ -20,6 +20,7 @@ import numpy as np
 from .floquet import Floquet, floquet
 from .orbit import PeriodicOrbit, orbit_from
 from .shooting import NewtonResult, OrbitProblem, params_of
+from .flow import flow
 
 CORRECTOR_TOL = 1e-9
 CORRECTOR_MAX_ITER = 10
@@ -293,8 +294,6 @@ def period_doubled_start(problem: OrbitProblem, p: np.ndarray, sp: SpecialPoint,
     """Branch switching at a period doubling: the doubled problem (2 m segments, shift 2 n),
     its unknowns on the old orbit traversed twice, and the start tangent along the eigenvector
     of the multiplier -1 (the direction of the new branch)."""
-    from .flow import flow
-
     ys, T = problem.split(sp.u)
     mono = flow(problem.model, p, ys[0], T, tangent=True).jacobian
     # the old orbit's segment maps: the monodromy of the first traversal

@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 
 from ..plot.style import fmt, new_figure, save, styled, symbol
 from .store import open_branches
+from ..analysis import RunConfig, evaluate_points
 
 MARKERS = {"hopf": ("s", "tab:red"), "fold": ("^", "tab:orange"),
            "period-doubling": ("o", "tab:purple"), "neimark-sacker": ("D", "tab:green")}
@@ -19,8 +20,6 @@ BRANCH_COLORS = ("black", "tab:red", "tab:brown", "tab:cyan", "tab:olive", "tab:
 def brute_force(attrs: dict, n: int) -> dict[str, np.ndarray]:
     """The existing sweep's maxima of X and periods on ``n`` points of the transect (paper set-up
     t_end = 2000, initial condition of the store's run)."""
-    from ..analysis import RunConfig, evaluate_points
-
     vary = attrs["vary"]
     lo, hi = attrs["range"]
     values = np.linspace(lo, hi, n)

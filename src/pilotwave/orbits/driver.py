@@ -19,6 +19,8 @@ from .hopf import hopf_orbit_guess, hopf_point
 from .orbit import PeriodicOrbit, find_periodic, seed_from_trajectory
 from .shooting import OrbitProblem, param_index, resolve_model
 from .store import BranchStore, BranchWriter
+from .twoparam import special_curve
+from .twoparam import BACK_STEPS
 
 EQUILIBRIUM_POINTS = 201
 MAX_SEGMENTS = 8
@@ -109,15 +111,12 @@ def trace_curves(store: BranchStore, cont: Continuation, points: list[Continuati
                  params: Params, echo, report: Report) -> None:
     """Follow each fold and period doubling of a branch in the second parameter ``curve``
     (name, lo, hi, number of values), both ways from the base value."""
-    from .twoparam import special_curve
-
     name2, lo2, hi2, n2 = curve
     base = getattr(params, name2)
     grid = np.linspace(lo2, hi2, n2)
     for sp in specials:
         if sp.kind not in ("fold", "period-doubling") or sp.index + 1 >= len(points):
             continue
-        from .twoparam import BACK_STEPS
 
         before = points[max(0, sp.index - BACK_STEPS)]
         toward = math.copysign(1.0, sp.value - before.w[-1])

@@ -8,12 +8,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import T_END
+from ..analysis.periodicity import period_test, wavelength_of
+from ..config import T_END, return_tolerance
 from ..errors import ParameterError
 from ..model import InitialCondition, Model, Params
+from ..simulation import trajectory
 from .floquet import Floquet, floquet
 from .flow import flow
-from .shooting import NewtonResult, OrbitProblem, newton, resolve_model
+from .shooting import NewtonResult, OrbitProblem, newton, params_of, resolve_model
 
 N_SAMPLES = 2001
 COLLAPSE_AMPLITUDE = 1e-7   # an 'orbit' whose velocity varies less than this is a rest point
@@ -93,10 +95,6 @@ def seed_from_trajectory(params: Params, ic: str | InitialCondition = "stationar
     """A guess from a simulated trajectory: its last local maximum of X (a point on the
     section X' = 0), the period and the shift in wavelengths from the period test of the
     classification features (analysis.periodicity)."""
-    from ..analysis.periodicity import period_test, wavelength_of
-    from ..config import return_tolerance
-    from ..simulation import trajectory
-
     model = resolve_model(model)
     tr = trajectory(params, ic, model=model, t_end=t_end, dt_out=None, preset="default")
     n_max = int(tr.feature("n_maxima"))
@@ -165,7 +163,6 @@ def orbit_from(problem: OrbitProblem, p: np.ndarray, res: NewtonResult) -> Perio
         f = np.empty(m.dim)
         m.rhs(y0, p, f)
         fl = floquet(res.evaluation.monodromy, f)
-    from .shooting import params_of
 
     status = res.status
     if status == "converged" and np.ptp(fl_.samples[:, 1]) < COLLAPSE_AMPLITUDE:

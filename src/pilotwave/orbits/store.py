@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import zarr
+from ..errors import ParameterError
 
 BRANCH_FORMAT = "pilotwave.branch-store/1"
 SPECIAL_KINDS = ("hopf", "fold", "period-doubling", "neimark-sacker")
@@ -99,8 +100,6 @@ class Branch:
 
 def open_branches(path: str | os.PathLike) -> tuple[dict[str, object], list[Branch], dict[str, np.ndarray]]:
     """(root attributes, branches in order, special points as arrays with ``kind`` names)."""
-    from ..errors import ParameterError
-
     p = Path(path)
     if not p.exists():
         raise ParameterError("branch store", str(p), "does not exist")

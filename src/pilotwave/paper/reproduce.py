@@ -26,6 +26,7 @@ from .runner import (STORE_DIR, Options, clip_range, curve, dip_and_peak, note, 
 
 
 def _grid_figure(n: int, columns: int, width: float = 4.2, height: float = 3.4):
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..plot.style import new_figure
 
     rows = math.ceil(n / columns)
@@ -49,6 +50,7 @@ def point_title(point: tuple[float, float, float, float]) -> str:
 
 
 def build_fig1(fig_spec: Figure, opts: Options):
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..plot import schematic
 
     panel = fig_spec.panels[0]
@@ -60,6 +62,7 @@ def build_fig1(fig_spec: Figure, opts: Options):
 
 
 def build_fig2(fig_spec: Figure, opts: Options):
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..plot import stability_summary
 
     return stability_summary()
@@ -73,6 +76,7 @@ def figure_legend(fig, axes, codes: list[np.ndarray]) -> None:
     """One legend below all panels: every class drawn in any map and every overlay line drawn
     in any panel (by label, once each), so no panel gets a legend of its own that would push
     the columns apart or miss an overlay drawn elsewhere."""
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..plot.style import behavior_handles
 
     present = np.concatenate([np.ravel(c) for c in codes]) if codes else None
@@ -92,6 +96,7 @@ def figure_legend(fig, axes, codes: list[np.ndarray]) -> None:
 
 def build_maps_and_trajectories(fig_spec: Figure, opts: Options):
     """Figs. 3, 5, 6, 8: maps (and trajectories) on a grid of panels, one legend below."""
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..plot import behavior_map, space_time, velocity_map
 
     fig, rows = _grid_figure(len(fig_spec.panels), fig_spec.columns)
@@ -122,6 +127,7 @@ INSET_FREE = 0.62   # fig4: fraction of the axes height the data keeps below an 
 
 def build_fig4(fig_spec: Figure, opts: Options):
     """Space-time (with inset for b) beside the (X, Y, Z) phase portrait, one row per panel."""
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..plot import phase_space, space_time
     from ..plot.style import new_figure
 
@@ -156,6 +162,7 @@ def build_fig7(fig_spec: Figure, opts: Options):
     """(a) classes and (b) |<X>| over (B, X0); (c) the two curves, under (a) with the same B
     range; (d), (e) the velocity series at the walker curve's dip and the rest curve's first
     small peak, marked in (c) by labelled arrows pointing at the curves."""
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..model import InitialCondition
     from ..plot import behavior_map, velocity_map, velocity_series
     from ..plot.maps import edges
@@ -231,6 +238,7 @@ def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = 
     report on them (``report``: True for ``out/report.md``, a path, or False/None for none).
     ``progress``: a line on stderr as each store starts and ends and while kernels compile,
     and a bar per store on a terminal."""
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     from ..plot import save
     from ..sweep.progress import COMPILING, bar_is_live, on_compile
 
@@ -288,6 +296,7 @@ REPORT_NAME = "report.md"
 def add_suptitle(fig, text: str) -> None:
     """The figure's title, wrapped to the figure's width (a long caption would run off both
     sides of a narrow figure); a ``$...$`` math segment is never split."""
+    # imported here: pilotwave.plot loads matplotlib (heavy), needed only to draw
     import re
 
     chars = max(30, int(fig.get_size_inches()[0] * 11))   # ~ 10 pt characters per line

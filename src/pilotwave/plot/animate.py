@@ -21,6 +21,7 @@ from ..analysis.classify import COLORS, Behavior
 from ..errors import ParameterError, check_range
 from ..model.full import wave_field
 from .style import new_figure
+from ..sweep.progress import make_progress
 
 WAVE_COLOR = COLORS[Behavior.stationary]
 POTENTIAL_COLOR = COLORS[Behavior.back_and_forth]
@@ -109,7 +110,6 @@ def animate(ds: xr.Dataset, out: str | Path, *, frames: int = 200, fps: int = 20
     anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
     writer = PillowWriter(fps=fps) if out.suffix == ".gif" else FFMpegWriter(fps=fps)
     out.parent.mkdir(parents=True, exist_ok=True)
-    from ..sweep.progress import make_progress
 
     with make_progress(progress, len(idx), 0, f"animate {out.name}", unit="frames") as bar:
         anim.save(out, writer=writer, dpi=90, progress_callback=lambda i, n: bar.advance(1))

@@ -28,6 +28,8 @@ from matplotlib.ticker import MaxNLocator
 from ..sweep.access import open_sweep  # noqa: F401  (re-exported: its old home)
 from .style import (behavior_cmap, behavior_handles, ic_kind, new_figure, not_computed_handle,
                     param_text, root_figure, styled, symbol)
+from ..analysis.classify import Behavior
+from ..stability import critical_r
 
 SWEPT = ("A", "B", "sigma", "r", "x0", "X0")
 PARAMS = ("A", "B", "sigma", "r")
@@ -161,8 +163,6 @@ def fixed_text(ds: xr.Dataset, axes: tuple[str, ...]) -> str:
 
 def behavior_codes(da: xr.DataArray) -> np.ma.MaskedArray:
     """Class codes as a float masked array; unknown codes (uncomputed cells) masked."""
-    from ..analysis.classify import Behavior
-
     vals = np.asarray(da.values, dtype=float)
     flags = da.attrs.get("flag_values")
     allowed = np.asarray(flags if flags is not None else [b.value for b in Behavior], dtype=float)
@@ -228,8 +228,6 @@ def stability_curve_points(ds: xr.Dataset, x: str, y: str,
                            xlim: tuple[float, float], ylim: tuple[float, float]
                            ) -> tuple[np.ndarray, np.ndarray] | None:
     """Points (x, y) of r = r_c (paper eq. 5) on (sigma, r) or (A, B) axes, else None."""
-    from ..stability import critical_r
-
     if not shows_stability_curve(ds):
         return None
     lims = {x: xlim, y: ylim}
@@ -425,8 +423,6 @@ def _one_dim(ds: xr.Dataset, x: str | None, select: Mapping[str, float] | None
 
 def stability_thresholds(ds: xr.Dataset, p: str, lo: float, hi: float) -> np.ndarray:
     """Values of the swept ``p`` in [lo, hi] where r crosses r_c (1-D sweeps)."""
-    from ..stability import critical_r
-
     if p not in PARAMS or not shows_stability_curve(ds):
         return np.array([])
     vals = {n: value(ds, n) for n in PARAMS if n != p}

@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 from matplotlib.axes import Axes
+from ..orbits.store import open_branches
 
 CURVE_STYLE = {"fold-curve": ("tab:orange", "fold of cycles"),
                "pd-curve": ("tab:purple", "period doubling")}
@@ -14,8 +15,6 @@ CURVE_STYLE = {"fold-curve": ("tab:orange", "fold of cycles"),
 def overlay_branches(ax: Axes, store: str | os.PathLike, x: str, y: str) -> list:
     """Draw the two-parameter curves of ``store`` whose parameters are the map's axes (x, y);
     returns the legend handles. Other curves are skipped."""
-    from ..orbits.store import open_branches
-
     attrs, branches, _ = open_branches(store)
     handles = []
     for br in branches:

@@ -28,6 +28,7 @@ from ..analysis.classify import COLORS, Behavior
 from ..model.full import wave_field
 from ..stability import discriminant_map, stability_map
 from .style import fmt, new_figure, param_text, root_figure, styled
+from ..stability import critical_r
 
 # regions of the odd-k (trough) panel: (label, colour)
 REGIONS = (
@@ -65,8 +66,6 @@ def stability_summary(ab_values: Sequence[float] = (0.5, 2.5, 5, 10), sigma_max:
     r_c = 1 + AB sigma/(sigma+1) (eq. 5) for every AB in ``ab_values``.
     (b) even k (peaks): max Re(lambda) for the same AB; it is positive everywhere.
     """
-    from ..stability import critical_r
-
     ab_values = [float(v) for v in ab_values]
     if not ab_values or any(not (math.isfinite(v) and v > 0) for v in ab_values):
         raise ValueError(f"ab_values must be positive numbers, got {ab_values!r}")

@@ -6,8 +6,8 @@ several times faster (docs/architecture.md, "Sweeps"), and zarr has no public AP
 private names are used: ``zarr.core.sync.sync`` (zarr's runner of a coroutine on its event
 loop) and ``Array._async_array`` (the ``AsyncArray`` behind an ``Array``).
 
-Checked on: zarr 3.1.6 (the version in this venv, `pip show zarr`); written for zarr >= 3.0,
-pyproject.toml's lower bound. On a zarr without them, ``sync`` is None and ``async_array``
+Checked on: zarr 3.1.6 (the version in this venv, `pip show zarr`), the only one run here;
+pyproject.toml allows zarr >= 3.0. On a zarr without them, ``sync`` is None and ``async_array``
 returns None: the store falls back to the public per-array writes (the same bytes, slower).
 """
 

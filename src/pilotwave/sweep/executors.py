@@ -38,6 +38,7 @@ import contextlib
 import logging
 import os
 import re
+import sys
 import threading
 import time
 import uuid
@@ -45,6 +46,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numba
 import numpy as np
 
 from .. import __version__
@@ -106,6 +108,7 @@ def parse_scheduler(scheduler: object) -> tuple[str, Any]:
         raise ParameterError("scheduler", scheduler, "must be local:N (start a LocalCluster of N "
                              "worker processes) or a dask scheduler address like tcp://HOST:PORT")
     try:
+        # imported here: dask.distributed is optional (pilotwave[distributed])
         from distributed import Client
     except ImportError:  # pragma: no cover
         Client = ()  # type: ignore[assignment]
@@ -138,6 +141,7 @@ class ClusterOptions:
             if value is None or not os.path.isfile(value):
                 raise ParameterError(name.replace("_", "-"), value, "must name a readable PEM "
                                      "file (give --tls-ca-file, --tls-cert and --tls-key)")
+        # imported here: dask.distributed is optional (pilotwave[distributed])
         from distributed.security import Security
 
         return Security(tls_ca_file=self.tls_ca_file, tls_client_cert=self.tls_cert,
@@ -163,8 +167,6 @@ class LocalExecutor:
     """All cores of this machine through the batch kernel's numba threads, one chunk at a time."""
 
     def __init__(self) -> None:
-        import numba
-
         self.threads = numba.get_num_threads()
         self.name = "local"
 
@@ -214,6 +216,7 @@ class DaskExecutor:
     def __init__(self, kind: str, arg: Any, retries: int = DEFAULT_RETRIES,
                  cluster: ClusterOptions | None = None) -> None:
         try:
+            # imported here: dask.distributed is optional (pilotwave[distributed])
             from distributed import Client, LocalCluster
         except ImportError:
             raise ParameterError("scheduler", arg, "needs dask.distributed: "
@@ -232,8 +235,6 @@ class DaskExecutor:
             self.name = f"local:{arg}"
         elif kind == "address":
             if insecure_address(arg):
-                import sys
-
                 sys.stderr.write(f"pilotwave: warning: {arg} is plain TCP to another machine: a "
                                  "dask scheduler runs any code its clients send, and anyone who "
                                  "can reach it can send some; use tls:// with --tls-ca-file/"
@@ -264,6 +265,7 @@ class DaskExecutor:
     def warm_up(self, spec: SweepSpec) -> None:
         """Compile on every current worker before timing (workers joining later compile in
         their first task, outside its timed part)."""
+        # imported here: dask.distributed is optional (pilotwave[distributed])
         from distributed import wait
 
         pts = first_point(spec)
@@ -279,6 +281,7 @@ class DaskExecutor:
                                      f"this process {__version__}: results would not match")
 
     def map(self, chunks: Iterable[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
+        # imported here: dask.distributed is optional (pilotwave[distributed])
         from distributed import as_completed
 
         it = iter(chunks)
@@ -361,8 +364,6 @@ class WorkerWatch:
             raise NoWorkersError(f"no live dask worker at {self.executor.name} for {idle:.0f} s "
                                  f"(--worker-timeout {self.timeout:g})")
         if idle >= NO_WORKER_WARN_S and idle - self.warned_at >= NO_WORKER_WARN_S:
-            import sys
-
             self.warned_at = idle
             sys.stderr.write(f"pilotwave: warning: no live dask worker at {self.executor.name} "
                              f"for {idle:.0f} s; waiting (start workers, or stop with Ctrl-C and "
@@ -376,8 +377,6 @@ _KERNEL_LOCK = threading.Lock()
 
 
 def _configure_threads() -> None:
-    import numba
-
     n = int(os.environ.get(WORKER_THREADS_ENV, "1"))
     numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
 
@@ -385,8 +384,6 @@ def _configure_threads() -> None:
 def _kernel_guard():
     """numba's ``workqueue`` threading layer must not be entered by two threads at once (a
     worker with several threads); ``omp`` and ``tbb`` may."""
-    import numba
-
     try:
         layer = numba.threading_layer()
     except ValueError:  # not initialised yet

@@ -11,6 +11,12 @@ from collections.abc import Callable, Iterator
 from contextvars import ContextVar
 from typing import Any
 
+from numba.core import event
+from rich.console import Console
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn,
+                           TextColumn, TimeElapsedColumn, TimeRemainingColumn)
+from rich.text import Text
+
 _LABEL: ContextVar[str | None] = ContextVar("pilotwave_progress_label", default=None)
 COMPILING = "compiling kernels (once)"
 _live_bars = 0     # bars on screen now: the line notices stay quiet while one is
@@ -35,8 +41,6 @@ def on_compile(start: Callable[[], None], end: Callable[[float], None]) -> Itera
     """Call ``start()`` when numba starts compiling (a cache miss: a kernel loaded from the
     on-disk cache is no compilation) and ``end(seconds)`` when the outermost compilation
     finishes, for every compilation inside the block (numba's ``numba:compile`` event)."""
-    from numba.core import event
-
     class Listener(event.Listener):
         depth = 0
         t0 = 0.0
@@ -83,11 +87,6 @@ class BarProgress:
 
     def __init__(self, total: int, completed: int, description: str, console: Any = None,
                  unit: str = "traj") -> None:
-        from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn,
-                                   TextColumn, TimeElapsedColumn, TimeRemainingColumn)
-        from rich.text import Text
-
         class RateColumn(ProgressColumn):
             def render(self, task: Any) -> Text:
                 speed = task.finished_speed or task.speed

@@ -24,9 +24,10 @@ from ..analysis import SWEEPABLE, RunConfig, Thresholds
 from ..analysis.evaluate import prepare
 from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from ..model import Params, get_model
+from ..model.disorder import check_seed
 from ..config import DT_OUT as DEFAULT_DT_OUT, T_END as DEFAULT_T_END, WINDOW as DEFAULT_WINDOW, point_ic
 from ..budget import check_step_budget, with_budget
-from ..solvers.presets import resolve_settings
+from ..solvers.presets import SolverSettings, resolve_settings
 
 SPEC_FORMAT = "pilotwave.sweep/1"
 MAX_AXES = 3
@@ -358,7 +359,6 @@ def check_points(spec: SweepSpec) -> None:
     check_step_budget(spec.config.t_end, float(np.min(H)), spec.config.settings)
     # a seed is an integer: not a bound, so every value of a seed axis is checked (prepare has
     # already refused seed/strength axes on a model without disorder)
-    from ..model.disorder import check_seed
     for a in spec.axes:
         if a.name == "seed":
             for v in a.values:
@@ -368,8 +368,6 @@ def check_points(spec: SweepSpec) -> None:
 def spec_from_json(text: str) -> SweepSpec:
     """The specification recorded in a store's ``spec`` attribute (the inverse of ``to_json``;
     raises ``ParameterError`` unless it reproduces ``text``'s canonical form exactly)."""
-    from ..solvers.presets import SolverSettings
-
     try:
         d = json.loads(text)
         if d.get("format") != SPEC_FORMAT:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from zarr.codecs import Crc32cCodec, ZstdCodec
 
 from .plan import ChunkPlan
 from .schema import (CHUNK_DIM, DIGEST_VAR, DONE_VAR, NAME_ATTR, STORED, StoreError, chunks_of,
@@ -27,8 +28,6 @@ def utc_now() -> str:
 def codecs() -> dict[str, Any]:
     """Every array's bytes-to-bytes codecs: Zarr v3's default Zstandard, then a CRC-32C of the
     compressed object (checked on every read)."""
-    from zarr.codecs import Crc32cCodec, ZstdCodec
-
     return {"compressors": (ZstdCodec(level=0, checksum=False), Crc32cCodec())}
 
 
