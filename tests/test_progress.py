@@ -75,10 +75,10 @@ def fake_report(spec, store, scheduler, progress, chunk_size, calls):
 
 
 def test_a_line_per_store_as_it_starts_and_ends_off_a_terminal(tmp_path, capsys, monkeypatch):
-    import pilotwave.sweep as sweep
+    import pilotwave.paper.runner as runner
 
     calls: list = []
-    monkeypatch.setattr(sweep, "run_sweep_report",
+    monkeypatch.setattr(runner, "run_sweep_report",
                         lambda spec, store, scheduler, progress, chunk_size:
                         fake_report(spec, store, scheduler, progress, chunk_size, calls))
     panel = FIGURES["fig5"].panels[1]
@@ -129,7 +129,7 @@ def test_animate_has_a_bar_of_frames(tmp_path, monkeypatch):
         bar.advance = advanced.append
         return bar
 
-    monkeypatch.setattr(progress, "make_progress", spy)
+    monkeypatch.setattr(anim, "make_progress", spy)
     t = np.linspace(0, 10, 201)
     ds = xr.Dataset({"x": ("time", 0.3 * t), "X": ("time", np.full_like(t, 0.3)),
                      "Y": ("time", np.full_like(t, 0.3)), "Z": ("time", np.full_like(t, 0.09))},

@@ -18,8 +18,9 @@ from ..errors import ParameterError
 from ..model import Params
 from ..simulation import simulate
 from .recipes import FIGURES, Figure, MapPanel
-from .runner import (STORE_DIR, Options, clip_range, curve, dip_and_peak, note,  # noqa: F401
-                     run_map, run_trajectory, store_path)  # (STORE_DIR, store_path: re-exported)
+from .runner import (BAR_STEPS, MIN_CHUNK, STORE_DIR, Options, chunk_size_for,  # noqa: F401
+                     clip_range, curve, dip_and_peak, note, run_map, run_trajectory,
+                     store_path)  # (the runner's names, re-exported: their old home)
 
 # ---------------------------------------------------------------------------------------------
 # figure builders: each returns a matplotlib Figure
