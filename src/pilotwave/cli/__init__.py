@@ -1,6 +1,6 @@
 """Command-line interface: thin wrappers that parse, validate and call the API.
 
-Bad input exits with code 2 and one line on stderr, never a traceback (DESIGN Sec. 6).
+Bad input exits with code 2 and one line on stderr, never a traceback (docs/cli.md, "Bad input").
 """
 
 from __future__ import annotations
@@ -14,12 +14,7 @@ from ..solvers.cache import announce_compilation
 from .app import app
 from . import commands  # noqa: F401  (registers the commands on ``app``)
 
-try:  # typer >= 0.16 ships its own copy of click
-    from typer._click import exceptions as _cex
-except ImportError:  # pragma: no cover - older typer uses click itself
-    from click import exceptions as _cex
-
-_NO_ARGS = tuple(getattr(_cex, n) for n in ("NoArgsIsHelpError", "NoArgsIsHelp") if hasattr(_cex, n))
+from ._typer import NO_ARGS as _NO_ARGS, click_exceptions as _cex
 
 
 def main(argv: list[str] | None = None) -> None:

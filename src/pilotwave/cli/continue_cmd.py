@@ -12,7 +12,7 @@ import typer
 
 from ..errors import ParameterError
 from .app import app
-from .inputs import check_figure_path, check_store_path
+from .inputs import check_figure_path
 from .options import A, B, R, Model, Sigma, params_from
 
 
@@ -36,6 +36,8 @@ def continue_(
 ) -> None:
     """Continue the equilibrium, the Hopf branch and the orbit of a trajectory in one
     parameter; write the branches (as they grow) and optionally draw the diagram."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..orbits.continuation import Settings
     from ..orbits.driver import continue_branches, parse_vary
     from ..orbits.store import BRANCH_FORMAT
@@ -54,6 +56,8 @@ def continue_(
         if curve_points < 2:
             raise ParameterError("curve-points", curve_points, "must be >= 2")
         curve_spec = (name2, lo2, hi2, curve_points)
+    from ..sweep.access import check_store_path  # inside: the sweep layer loads xarray, zarr
+
     check_store_path(out)
     if out.suffix != ".zarr":
         raise ParameterError("out", str(out), "must end in .zarr")

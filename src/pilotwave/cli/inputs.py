@@ -3,8 +3,11 @@ sweep stores)."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from ..errors import ParameterError
 
@@ -35,9 +38,6 @@ def enclosing_store(path: Path) -> Path | None:
 
 
 SAMPLE_SUFFIXES = (".nc", ".csv", ".zarr")
-# names that say "a file of another kind": refused as a sweep store (always a Zarr directory)
-NOT_A_STORE_SUFFIXES = (".nc", ".nc4", ".netcdf", ".h5", ".hdf5", ".csv", ".json", ".txt",
-                        ".npy", ".npz") + FIGURE_SUFFIXES
 
 
 def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
@@ -47,6 +47,8 @@ def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
     Zarr store, a directory of other files or a file pilotwave did not write."""
     if path.suffix not in SAMPLE_SUFFIXES:
         raise ParameterError(option, str(path), f"must end in one of {', '.join(SAMPLE_SUFFIXES)}")
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..sweep.store import is_sweep_store, store_kind
 
     store = enclosing_store(path)
@@ -75,6 +77,8 @@ def check_samples_path(option: str, path: Path, overwrite: bool) -> Path:
 def is_pilotwave_samples(path: Path) -> bool:
     """True for trajectory samples that ``simulate --out`` wrote: a Zarr group or NetCDF file
     with a ``pilotwave_version`` attribute and no other files, or a CSV file of its columns."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..sweep.store import group_attrs
 
     try:
@@ -95,35 +99,8 @@ def is_pilotwave_samples(path: Path) -> bool:
     return False
 
 
-def check_store_path(path: Path) -> Path:
-    """``path`` if it can name a sweep store (a Zarr directory, not a NetCDF/CSV/figure file)."""
-    if path.suffix.lower() in NOT_A_STORE_SUFFIXES:
-        raise ParameterError("store", str(path), "is a Zarr directory: name it *.zarr, not "
-                             f"*{path.suffix}")
-    return path
-
-
-def check_intact(store: Path) -> None:
-    """The named error, with the repair command, when a sweep store fails verification (a
-    deleted, altered or moved chunk, or edited metadata: docs/sweeps.md, "Integrity")."""
-    from ..sweep.integrity import REPAIR_HINT, verify
-    from ..sweep.store import STORE_FORMAT, StoreError, group_attrs, store_kind
-
-    if store_kind(store) != "sweep" or group_attrs(store).get("pilotwave_format") != STORE_FORMAT:
-        return   # a store of an earlier format has no digests: read as it is
-    try:
-        damage = verify(store)
-    except StoreError as exc:
-        raise ParameterError("store", str(store), str(exc)) from None
-    if damage:
-        raise ParameterError("store", str(store), f"is damaged: {damage.describe()}; repair it "
-                             f"with: {REPAIR_HINT} {store}")
-
-
 def done_fraction(ds: xr.Dataset) -> tuple[int, int, float]:
     """(chunks done, chunks, fraction of the grid's points computed) of a sweep Dataset."""
-    import numpy as np
-
     if "chunk_done" not in ds:
         return 1, 1, 1.0
     flags = np.asarray(ds["chunk_done"].values)
@@ -134,30 +111,9 @@ def done_fraction(ds: xr.Dataset) -> tuple[int, int, float]:
 
 def warn_unfinished(store: Path, ds: xr.Dataset) -> float:
     """Say on stderr how much of an unfinished store is computed; returns the point fraction."""
-    import sys
-
     done, total, points = done_fraction(ds)
     if done < total:
         sys.stderr.write(f"pilotwave: warning: store {store} is unfinished: {done} of {total} "
                          f"chunks ({100 * points:.1f}% of the points) computed; the rest is drawn "
                          "as 'not computed' (rerun its sweep command to finish it)\n")
     return points
-
-
-def open_sweep_store(store: Path) -> xr.Dataset:
-    """The sweep Dataset of ``store`` (lazily), or the named error when it is missing or is not
-    a readable pilotwave sweep store."""
-    from ..plot import open_sweep
-
-    if not store.exists():
-        raise ParameterError("store", str(store), "does not exist")
-    check_intact(store)
-    try:
-        ds = open_sweep(store)
-    except Exception as exc:  # not a Zarr store, or not a pilotwave sweep
-        why = " ".join(str(exc).split())[:200] or type(exc).__name__
-        raise ParameterError("store", str(store), f"is not a readable sweep store ({why})") from None
-    if "behavior" not in ds:
-        raise ParameterError("store", str(store), "is not a sweep store (no 'behavior' variable: "
-                             "samples of `pilotwave simulate --out`?)")
-    return ds

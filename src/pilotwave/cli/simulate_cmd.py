@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from ..config import DT_OUT, PRESET, T_END, WINDOW
 from . import options as o
 from .app import app, emit_json
 from .inputs import check_figure_path, check_samples_path
@@ -17,8 +18,8 @@ def simulate(
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
-    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
-    preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
+    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = T_END, dt_out: o.DtOut = DT_OUT,
+    preset: o.Preset = PRESET, rtol: o.Rtol = None, atol: o.Atol = None,
     max_step: o.MaxStep = None, max_steps: o.MaxSteps = None,
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
@@ -27,6 +28,8 @@ def simulate(
 
     Exits with code 3 (one line on stderr: the reason and the option to change) when the
     integration fails before t_end."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..simulation import as_ic, trajectory
 
     check_outputs(out, overwrite, plot)
@@ -69,6 +72,8 @@ EXIT_FAILED = 3
 def fail(flags: int, t_final: float, steps: int, budget: int) -> None:
     """The one-line exit-3 report of a failed integration (``Behavior.failed``), or nothing for
     a run that diverged (|state| without bound: a result)."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     import sys
 
     from ..analysis.classify import Flag, failure_reason
@@ -95,6 +100,8 @@ def write_outputs(ds, variables, out: Path | None, plot: Path | None) -> None:
     if out is not None:
         write_samples(ds, out)
     if plot is not None:
+        # imported here, not at the top: `pilotwave --help` and the other commands do not load this
+        # work (numpy/xarray/matplotlib)
         from ..plot import save, trajectory_panel
 
         save(trajectory_panel(ds[["x", variables[1]]]), plot)
@@ -118,9 +125,9 @@ def classify(
     model: o.Model = "full", wave: o.Wave = None, modes: o.Modes = None, decay: o.Decay = None,
     disorder: o.Disorder = None, seed: o.Seed = None,
     ic: o.IC = "stationary", x0: o.X0pos = None, X0: o.X0vel = None,
-    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = 2000.0, dt_out: o.DtOut = 0.1,
-    preset: o.Preset = "default", rtol: o.Rtol = None, atol: o.Atol = None,
-    max_step: o.MaxStep = None, max_steps: o.MaxSteps = None, window: o.Window = 0.5,
+    perturbation: o.Perturbation = 0.0, t_end: o.TEnd = T_END, dt_out: o.DtOut = DT_OUT,
+    preset: o.Preset = PRESET, rtol: o.Rtol = None, atol: o.Atol = None,
+    max_step: o.MaxStep = None, max_steps: o.MaxSteps = None, window: o.Window = WINDOW,
     lyapunov: o.Lyapunov = "needed", no_lyapunov: o.NoLyapunov = False,
     out: o.SamplesOut = None, overwrite: o.OverwriteOut = False, plot: o.TrajectoryPlot = None,
     json: o.Json = False,
@@ -129,6 +136,8 @@ def classify(
 
     Exits with code 3 (one line on stderr: the reason and the option to change) when the
     integration fails before t_end (class 'failed')."""
+    # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
+    # (numpy/xarray/matplotlib)
     from ..analysis import RunConfig, classify_point
     from ..analysis.periodicity import signed_wavelengths
     from ..simulation import as_ic, trajectory

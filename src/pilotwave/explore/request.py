@@ -13,8 +13,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
+from ..config import T_END
 from ..errors import ParameterError
 from ..sweep import SweepSpec, make_spec
+from .command import sweep_command
+from .command import classify_command
 
 AXES = ("A", "B", "sigma", "r", "x0", "X0")        # what a map can have on its axes
 PARAMETERS = ("A", "B", "sigma", "r")              # always needed (swept or fixed)
@@ -32,7 +35,7 @@ DEFAULTS: dict[str, str] = {
     "model": "full", "wave": "", "modes": "", "decay": "", "ic": "stationary",
     "x_axis": "B", "x_min": "0.05", "x_max": "10", "y_axis": "A", "y_min": "0", "y_max": "2",
     "resolution": "64", "A": "1", "B": "5", "sigma": "8", "r": "15", "x0": "", "X0": "0",
-    "t_end": "2000", "preset": "paper", "colour": "behavior",
+    "t_end": f"{T_END:g}", "preset": "paper", "colour": "behavior",
 }
 
 
@@ -59,7 +62,7 @@ class MapRequest:
     x: AxisRange                    # horizontal
     y: AxisRange                    # vertical
     fixed: Mapping[str, float] = field(default_factory=dict)
-    t_end: float = 2000.0
+    t_end: float = T_END
     preset: str = "paper"
 
     def spec(self) -> SweepSpec:
@@ -69,14 +72,10 @@ class MapRequest:
 
     def sweep_command(self, store: str = "explore.zarr") -> str:
         """The `pilotwave sweep` command that computes this map into ``store``."""
-        from .command import sweep_command
-
         return sweep_command(self.spec(), store)
 
     def classify_command(self, point: Mapping[str, float]) -> str:
         """The `pilotwave classify` command of one cell (``point``: the two axis values)."""
-        from .command import classify_command
-
         return classify_command(self.spec().config, dict(self.fixed) | dict(point))
 
 

@@ -23,15 +23,19 @@ from bokeh.events import Tap
 
 from ..analysis import Behavior
 from ..errors import ParameterError
+from ..sweep.access import check_store_path
 from . import figures as F
 from .jobs import GATE, MapRunner, MapSnapshot
 from .orbit import Orbit, compute_orbit
 from .request import (AXES, COLOURS, DEFAULTS, ICS, MODELS, PRESETS, WAVES, MapRequest,
                       parse_form)
 from .stored import StoredMap
+from .command import classify_command, sweep_command
+from ..plot import behavior_map, velocity_map
+from .export import map_dataset
+from ..sweep import run_sweep_report
+from ..plot.trajectory import decimate
 
-NUMERIC = ("x_min", "x_max", "y_min", "y_max", "resolution", "A", "B", "sigma", "r", "x0", "X0",
-           "t_end", "modes", "decay")
 LABELS = {"x_min": "horizontal min", "x_max": "horizontal max", "y_min": "vertical min",
           "y_max": "vertical max", "resolution": "resolution (points per axis, <= 256)",
           "x0": "x0 (custom IC; blank: pi/B)", "X0": "X0 (custom IC)", "t_end": "t_end",
@@ -225,8 +229,6 @@ class ExploreView:
 
     def _commands_html(self) -> str:
         """The `pilotwave sweep` command of the map and `classify` of the selected cell."""
-        from .command import classify_command, sweep_command
-
         if self.stored is not None:
             spec, store = self.stored.spec, str(self.stored.path)
         elif self.request is not None:
@@ -459,9 +461,6 @@ class ExploreView:
     # -- leaving with something ---------------------------------------------------------------
     def _png(self) -> io.BytesIO:
         """The current map as a paper-style figure (``pilotwave.plot``)."""
-        from ..plot import behavior_map, velocity_map
-        from .export import map_dataset
-
         buf = io.BytesIO()
         if self.shown is None:
             return buf
@@ -504,9 +503,6 @@ class ExploreView:
         self.save_msg.object = text(f"writing {html.escape(path)} (the sweep engine, resumable) ...")
 
         def work() -> None:
-            from ..cli.inputs import check_store_path
-            from ..sweep import run_sweep_report
-
             try:
                 check_store_path(Path(path))
                 with GATE.background():
@@ -524,8 +520,6 @@ class ExploreView:
 
 
 def _thin(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    from ..plot.trajectory import decimate
-
     return decimate(a, b, max_points=3000)
 
 

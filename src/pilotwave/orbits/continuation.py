@@ -20,6 +20,7 @@ import numpy as np
 from .floquet import Floquet, floquet
 from .orbit import PeriodicOrbit, orbit_from
 from .shooting import NewtonResult, OrbitProblem, params_of
+from .flow import flow
 
 CORRECTOR_TOL = 1e-9
 CORRECTOR_MAX_ITER = 10
@@ -293,8 +294,6 @@ def period_doubled_start(problem: OrbitProblem, p: np.ndarray, sp: SpecialPoint,
     """Branch switching at a period doubling: the doubled problem (2 m segments, shift 2 n),
     its unknowns on the old orbit traversed twice, and the start tangent along the eigenvector
     of the multiplier -1 (the direction of the new branch)."""
-    from .flow import flow
-
     ys, T = problem.split(sp.u)
     mono = flow(problem.model, p, ys[0], T, tangent=True).jacobian
     # the old orbit's segment maps: the monodromy of the first traversal
@@ -303,7 +302,7 @@ def period_doubled_start(problem: OrbitProblem, p: np.ndarray, sp: SpecialPoint,
     v /= np.linalg.norm(v)
     doubled = OrbitProblem(problem.model, 2 * problem.n_shift, 2 * problem.segments,
                            problem.rtol, problem.atol)
-    m, n = problem.segments, problem.model.dim
+    m = problem.segments
     starts = [ys[i] for i in range(m)]
     second = [flow(problem.model, p, y, T, tangent=False).y for y in starts]
     # perturb along the flow of v: segment i of the second lap carries -(M_i v) ~ the sign flip
