@@ -154,9 +154,11 @@ def test_lane_loops_are_vectorised():
     args = (model.rhs, model.jvp, Y, P, np.full(N, 1.0),
             options(5.0, 2.5, 1e-3, 1e-6, 0.1, 10**6, 0.0, True), F, R, np.full(N, np.inf), 0,
             N, 1, dim_token(4), LN.lane_token(16), LN.model_token(LN.lane_kind(model.rhs)))
-    LN.integrate_block(*args)
-    sig = [s for s in LN.integrate_block.signatures if len(s[-2]) == 16 and len(s[-3]) == 4][0]
-    asm = LN.integrate_block.inspect_asm(sig)
+    # a fresh, uncached compile of the same code: a kernel loaded from numba's disk cache has
+    # no assembly to inspect (the test must not depend on what earlier runs cached)
+    block = numba.njit(error_model="numpy")(LN.integrate_block.py_func)
+    block(*args)
+    asm = block.inspect_asm(block.signatures[0])
     packed = len(re.findall(r"\bv\w+pd\s[^\n]*[yz]mm", asm))
     assert packed > 500, packed
     assert not re.search(r"\bsin\b", asm)

@@ -42,6 +42,7 @@ from typing import Callable, Sequence
 import numba as nb
 import numpy as np
 
+from ..solvers.jit import inlined
 from ..solvers.sincos import cos, sin
 from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from .base import Model
@@ -152,14 +153,14 @@ def _correction(x, p):
     return A * (g - sin(B * x)), A * (dg - B * cos(B * x))
 
 
-@nb.njit(cache=True, inline="always")
+@inlined
 def _add_correction(y, p, out):
     c, _ = _correction(y[0], p)
     if c != 0.0:
         out[1] += p[0] * c
 
 
-@nb.njit(cache=True, inline="always")
+@inlined
 def _add_correction_jvp(y, p, v, out):
     _, dc = _correction(y[0], p)
     if dc != 0.0:

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
 from ..errors import ParameterError
+from ..solvers.jit import inlined
 from ..solvers.sincos import cos, sin
 from .base import Model
 from .params import InitialCondition, Params
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def rhs_at(Y, i, P, j, D, k, s):
     """Eq. (3) on strided storage: the state is Y[i + c s], the parameters (sigma, r, A, B)
     P[j + c s], the derivative goes to D[k + c s]. s = 1 is a plain vector; s = the lane count
@@ -28,7 +28,7 @@ def rhs_at(Y, i, P, j, D, k, s):
     D[k + 3 * s] = X * Yw - Z
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def jvp_at(Y, i, P, j, V, m, D, k, s):
     """The Jacobian of eq. (3) at the state Y[i + c s] applied to the tangent V[m + c s], into
     D[k + c s] (strided as in ``rhs_at``)."""
@@ -41,13 +41,13 @@ def jvp_at(Y, i, P, j, V, m, D, k, s):
     D[k + 3 * s] = Yw * v1 + X * v2 - v3
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def rhs(y, p, out):
     """Eq. (3) for a state vector ``y`` and packed parameters ``p`` (``rhs_at`` with s = 1)."""
     rhs_at(y, 0, p, 0, out, 0, 1)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def jvp(y, p, v, out):
     """Jacobian of eq. (3) at ``y`` applied to ``v`` (``jvp_at`` with s = 1)."""
     jvp_at(y, 0, p, 0, v, 0, out, 0, 1)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
 from ..errors import ParameterError
+from ..solvers.jit import inlined
 from ..solvers.sincos import cos, sin
 from .base import Model
 from .params import InitialCondition, Params
@@ -15,7 +15,7 @@ from .params import InitialCondition, Params
 INV_E = math.exp(-1.0)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def rhs_at(Y, i, P, j, D, k, s):
     """Eq. (8) on strided storage (state Y[i + c s], parameters (sigma, r, A, B) P[j + c s],
     derivative D[k + c s]; see ``full.rhs_at``): x' = v, v' = sigma ((r/e) sin v + A sin(B x) - v)."""
@@ -25,7 +25,7 @@ def rhs_at(Y, i, P, j, D, k, s):
     D[k + s] = sigma * (r * INV_E * sin(v) + A * sin(B * x) - v)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def jvp_at(Y, i, P, j, V, m, D, k, s):
     """The Jacobian of eq. (8) at Y[i + c s] applied to V[m + c s], into D[k + c s]."""
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
@@ -34,13 +34,13 @@ def jvp_at(Y, i, P, j, V, m, D, k, s):
     D[k + s] = sigma * (A * B * cos(B * x) * V[m] + (r * INV_E * cos(v) - 1.0) * V[m + s])
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def rhs(y, p, out):
     """Eq. (8) for a state vector (``rhs_at`` with s = 1)."""
     rhs_at(y, 0, p, 0, out, 0, 1)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def jvp(y, p, v, out):
     """The Jacobian of eq. (8) at ``y`` applied to ``v`` (``jvp_at`` with s = 1)."""
     jvp_at(y, 0, p, 0, v, 0, out, 0, 1)

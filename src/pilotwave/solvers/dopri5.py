@@ -65,6 +65,7 @@ from . import features as F
 from . import layout as L
 from .borrow import borrowed
 from .explog import exp, log
+from .jit import inlined
 
 # Butcher tableau of Dormand & Prince (1980).
 A21 = 1.0 / 5.0
@@ -100,38 +101,38 @@ EPS16 = 16.0 * 2.220446049250313e-16   # step-size underflow: h below 16 ulp of 
 # kernel, ``lanes``) evaluate exactly these expressions, so they give bitwise the same results.
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def stage2(z, h, k1):
     return z + h * A21 * k1
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def stage3(z, h, k1, k2):
     return z + h * (A31 * k1 + A32 * k2)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def stage4(z, h, k1, k2, k3):
     return z + h * (A41 * k1 + A42 * k2 + A43 * k3)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def stage5(z, h, k1, k2, k3, k4):
     return z + h * (A51 * k1 + A52 * k2 + A53 * k3 + A54 * k4)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def stage6(z, h, k1, k2, k3, k4, k5):
     return z + h * (A61 * k1 + A62 * k2 + A63 * k3 + A64 * k4 + A65 * k5)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def increment(h, k1, k3, k4, k5, k6):
     """The 5th-order increment of one component (y_new = z + increment)."""
     return h * (B1 * k1 + B3 * k3 + B4 * k4 + B5 * k5 + B6 * k6)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def error_term(z, ynew, h, k1, k3, k4, k5, k6, k7, rtol, atol):
     """One component's term of the squared RMS error norm (Hairer's). The 0 * ynew is +-0 for a
     finite state and NaN otherwise: the sum stays bitwise the same unless ynew is not finite."""
@@ -140,7 +141,7 @@ def error_term(z, ynew, h, k1, k3, k4, k5, k6, k7, rtol, atol):
     return (e / sk) ** 2 + 0.0 * ynew
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def dense_coefficients(z, ynew, h, k1, k3, k4, k5, k6, k7):
     """The five coefficients of one component's continuous extension (``features.dense_value``)."""
     dy = ynew - z
@@ -149,7 +150,7 @@ def dense_coefficients(z, ynew, h, k1, k3, k4, k5, k6, k7):
             h * (D1 * k1 + D3 * k3 + D4 * k4 + D5 * k5 + D6 * k6 + D7 * k7))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def control(err2, lfacold, h):
     """Hairer's PI controller, branch-free: from the squared error norm ``err2`` of a step of
     length h, returns (accepted, non-finite, next step, next log facold).
@@ -167,7 +168,7 @@ def control(err2, lfacold, h):
     return accept, not finite, h_next, (max(lerr, LOG_FACOLD_MIN) if accept else lfacold)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def all_finite(y):
     """True when every component of the vector ``y`` is finite (a start whose state or
     derivative is not ends as STATUS_NONFINITE, not as a step-size underflow)."""
@@ -177,7 +178,7 @@ def all_finite(y):
     return ok
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def step_stop(t, h, t_end, steps, max_steps, last_nonfinite):
     """The status that ends a trajectory before its next attempt (STATUS_OK: go on): the step
     budget, or a step-size underflow (h below 16 ulp of t, of min(1, t_end) at the start, or h
@@ -193,7 +194,7 @@ def step_stop(t, h, t_end, steps, max_steps, last_nonfinite):
 # the next step size), shared by both kernels like the stages above.
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def tally(live, ok, n_acc, n_rej):
     """(accepted, rejected, new counts) of an attempt that the controller judged ``ok``;
     a lane that is not ``live`` counts as neither."""
@@ -202,7 +203,7 @@ def tally(live, ok, n_acc, n_rej):
     return accept, reject, n_acc + (1.0 if accept else 0.0), n_rej + (1.0 if reject else 0.0)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def advance_time(t, tcomp, h, last, t_end):
     """(t_new, its Kahan compensation) after an accepted step of length h from t: t_end
     exactly on the last step (t - tcomp is the exact sum of the steps)."""
@@ -211,14 +212,14 @@ def advance_time(t, tcomp, h, last, t_end):
     return (t_end, tcomp) if last else (t_new, (t_new - t) - dt_c)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def compensation(z, ynew, dcomp):
     """The Kahan compensation of one state component after the step z -> ynew whose
     compensated increment was ``dcomp`` (what the addition lost)."""
     return (ynew - z) - dcomp
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def next_step(h_next, h, last_rejected, h_max):
     """The step after an accepted one: the controller's proposal, no longer than the accepted
     step when the attempt before it was rejected (Hairer), and at most h_max."""

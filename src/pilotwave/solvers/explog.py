@@ -37,6 +37,7 @@ from llvmlite import ir
 from numba.extending import intrinsic
 
 from .sincos import float_bits, fma
+from .jit import inlined
 
 __all__ = ["exp", "log"]
 
@@ -65,7 +66,7 @@ def bits_float(typingctx, n):
     return sig, codegen
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def log(x: float) -> float:
     """Natural logarithm of a normal positive x, branch-free (see the module docstring)."""
     bits = float_bits(x)
@@ -86,7 +87,7 @@ def log(x: float) -> float:
     return dk * LN2_HI - ((hfsq - (s * (hfsq + R) + dk * LN2_LO)) - f)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def exp(y: float) -> float:
     """e^y for y clamped to [-700, 700], branch-free (see the module docstring)."""
     y = min(max(y, -EXP_CLAMP), EXP_CLAMP)

@@ -28,6 +28,7 @@ import numpy as np
 
 from . import layout as L
 from .explog import log
+from .jit import inlined
 
 # Indices of the accumulator vector (integers are stored exactly as float64).
 ACC_I_OUT = 0          # next uniform sample index
@@ -64,27 +65,27 @@ ACC_LYAP_TIME = 30
 ACC_TANGENT_OK = 31    # 0 once the tangent vector stopped being finite (no exponent)
 N_ACC = 32
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def dense_value(r, th, i):
     """Component ``i`` of the continuous extension at theta in [0, 1]."""
     th1 = 1.0 - th
     return r[0, i] + th * (r[1, i] + th1 * (r[2, i] + th * (r[3, i] + th1 * r[4, i])))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def dense_slope(r, th, i):
     """d/dtheta of component ``i`` of the continuous extension (times h: h * dy/dt)."""
     return (r[1, i] + r[2, i] * (1.0 - 2.0 * th) + r[3, i] * th * (2.0 - 3.0 * th)
             + r[4, i] * th * (2.0 - 6.0 * th + 4.0 * th * th))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def dense_curvature(r, th, i):
     return (-2.0 * r[2, i] + r[3, i] * (2.0 - 6.0 * th)
             + r[4, i] * (2.0 - 12.0 * th + 12.0 * th * th))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def slope_may_vanish(r, i):
     """False when the slope of component ``i`` provably keeps one sign on theta in [0, 1].
 
@@ -127,7 +128,7 @@ def slope_root(r, lo, hi, i):
     return th
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def slope_roots(r, lo, hi, roots, signs, o):
     """Roots of the slope of X (component 1) on [lo, hi]: sign changes on three
     sub-intervals, each refined by ``slope_root``; ``signs`` holds the slope's sign before the
@@ -160,7 +161,7 @@ EXIT_FROM = 0.5
 EXIT_MIN_AMPLITUDE = 0.1
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def last_return_close(DR, d, nd, p, tol):
     """True when the newest maximum's state (components other than x) in the detection ring
     ``DR[d]`` is within ``tol`` of the one p maxima before it: a necessary condition of
@@ -323,7 +324,7 @@ def features_start(acc, a, FEATS, j, RINGS, samples, y, opts):
         acc[a, ACC_I_OUT] = 1
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def record_step(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, samples, FEATS, RINGS, j,
                 roots, signs, wavelength):
     """Record the accepted step from (t, z) to (t_new, ynew) of length h, with continuous
@@ -515,7 +516,7 @@ def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, s
     return False
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def tangent_growth(nrm, t, t_new, h, t_window, lsum, ltime, ok):
     """The Lyapunov bookkeeping of an accepted step (Benettin et al.), branch-free: the tangent
     vector grew to norm ``nrm`` over [t, t_new]; its log growth is counted for the part of the

@@ -42,6 +42,7 @@ from .borrow import borrowed
 from .dopri5 import (LOG_FACOLD_MIN, advance_time, all_finite, compensation, control,
                      dense_coefficients, error_term, increment, initial_step, next_step, stage2,
                      stage3, stage4, stage5, stage6, step_stop, tally)
+from .jit import inlined
 
 LANES = 16
 """Default lane count: two 256-bit (or 512-bit) vectors per operation, the fastest measured
@@ -51,10 +52,10 @@ BLOCK_PER_LANE = 8
 
 # The models whose equations run in lanes: (array rhs, strided rhs_at, strided jvp_at). A
 # model's kind is its index + 1, passed as the length of a tuple (``model_token``), so that the
-# equations are selected at compile time. They must be named here, as globals: numba inlines a
-# function it sees as a global, but calls one passed as an argument, and such a call costs the
-# vectorisation of the loop around it and two atomic reference-count updates per array argument
-# (measured: a quarter of the kernel's time).
+# equations are selected at compile time. They are named here, as globals, and inlined
+# (``jit.inlined``) into the lane loops: a call that stays a call costs the vectorisation of the
+# loop around it and two atomic reference-count updates per array argument (measured: a quarter
+# of the kernel's time).
 LANE_MODELS = ((_full.rhs, _full.rhs_at, _full.jvp_at),
                (_lowmemory.rhs, _lowmemory.rhs_at, _lowmemory.jvp_at))
 
@@ -71,7 +72,7 @@ def model_token(kind: int) -> tuple[float, ...]:
     return (0.0,) * int(kind)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def lane_rhs(kind, Y, i, P, j, D, k, s):
     """The ``rhs_at`` of model ``kind`` (a compile-time constant: the other branch is dropped)."""
     if kind == 1:
@@ -80,7 +81,7 @@ def lane_rhs(kind, Y, i, P, j, D, k, s):
         _lowmemory.rhs_at(Y, i, P, j, D, k, s)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def lane_jvp(kind, Y, i, P, j, V, m, D, k, s):
     """The ``jvp_at`` of model ``kind``."""
     if kind == 1:
@@ -103,7 +104,7 @@ def lane_token(lanes: int) -> tuple[float, ...]:
     return (0.0,) * lanes
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _rows(n):
     """Row offsets (in rows of L) of the buffer: state Z, compensation C, stage derivatives
     K1..K7, stage state YS, new state YN, compensated increment DC, tangent V, its stage
@@ -167,7 +168,7 @@ def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, opts, z, k1, v, v1, work, fw
     W[s + S_EXIT * lanes] = 0.0
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _stage_value(W, lanes, n, q, Y, K, l, i, h):
     """Component i of lane l's stage-q (2..6) value from the rows Y (state or tangent) and K
     (their stage derivatives K_1..K_5): ``dopri5.stage<q>``."""
@@ -188,7 +189,7 @@ def _stage_value(W, lanes, n, q, Y, K, l, i, h):
     return stage6(z, h, k1, k2, k3, k4, k5)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _stage(W, lanes, n, q, kind, with_lyapunov):
     """Stage q (2..6) of every lane: stage state from the rows, derivative into K_q (and the
     tangent's into V_q)."""

@@ -3,7 +3,7 @@
 numba compiles ``math.sin`` to a call into glibc. LLVM cannot vectorise that call (this
 llvmlite has no SVML), so a loop over SIMD lanes that needs sin(B x) stays scalar. The
 functions here are arithmetic and selects, without branches, so a loop that calls them
-vectorises. They are inlined into the caller (``inline="always"``) and use no fastmath.
+vectorises. They are inlined into the caller (``jit.inlined``) and use no fastmath.
 
 * ``sincos(x)`` returns (sin x, cos x) from one reduction. The lane integrator's variational
   equations need cos(B x) at the argument of sin(B x). ``sin`` and ``cos`` are the halves.
@@ -59,6 +59,8 @@ import numba as nb
 from llvmlite import ir
 from numba.extending import intrinsic
 
+from .jit import inlined
+
 __all__ = ["SINCOS_MAX_ARG", "cos", "float_bits", "fma", "in_range", "sin", "sincos",
            "sincos_checked", "two_sum"]
 
@@ -108,7 +110,7 @@ def float_bits(typingctx, x):
     return sig, codegen
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def fma(a: float, b: float, c: float) -> float:
     """a * b + c with a single rounding (``llvm.fma.f64``; ``vfmadd`` on x86-64 with FMA).
 
@@ -117,7 +119,7 @@ def fma(a: float, b: float, c: float) -> float:
     return _llvm_fma(a, b, c)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def two_sum(a: float, b: float) -> tuple[float, float]:
     """(s, e) with s = fl(a + b) and s + e = a + b exactly (Knuth's TwoSum)."""
     s = a + b
@@ -125,7 +127,7 @@ def two_sum(a: float, b: float) -> tuple[float, float]:
     return s, (a - (s - bb)) + (b - bb)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def sincos(x: float) -> tuple[float, float]:
     """(sin x, cos x), branch-free, each with an error below 1 ulp for |x| < 2^30.
 
@@ -163,7 +165,7 @@ def sincos(x: float) -> tuple[float, float]:
     return sn, cs
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def sin(x: float) -> float:
     """sin x, branch-free, with an error below 1 ulp for |x| < 2^30 (see ``sincos``), and NaN
     beyond: a model's equations get a NaN, and its trajectory the status "non-finite", instead
@@ -171,19 +173,19 @@ def sin(x: float) -> float:
     return sincos(x)[0] if in_range(x) else math.nan
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def cos(x: float) -> float:
     """cos x, branch-free, with an error below 1 ulp for |x| < 2^30 and NaN beyond (as ``sin``)."""
     return sincos(x)[1] if in_range(x) else math.nan
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def in_range(x: float) -> bool:
     """True where ``sincos(x)`` is valid: |x| < SINCOS_MAX_ARG (False for NaN and +-inf)."""
     return abs(x) < SINCOS_MAX_ARG
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def sincos_checked(x: float) -> tuple[float, float]:
     """(sin x, cos x) for every x: ``sincos`` where ``in_range(x)``, else math.sin/math.cos.
 
