@@ -371,6 +371,9 @@ def test_free_walker_lines_on_x0_X0_basins():
     walkers = lines(fig, "free_walker")
     assert sorted(ln.get_ydata()[0] for ln in walkers) == [-3.0, 3.0]
     assert all(ln.get_ydata()[0] == ln.get_ydata()[1] for ln in walkers)   # horizontal
+    # a figure with both (Fig. 6) tells the free walker from r = r_c by the line style
+    (rc,) = lines(plot.behavior_map(sweep(("sigma", "r"), (SIGMA, R), SIGMA_R)), "stability_curve")
+    assert {ln.get_linestyle() for ln in walkers} == {"--"} != {rc.get_linestyle()}
 
 
 def test_free_walker_line_on_B_X0_map_only_inside_the_range():

@@ -37,7 +37,7 @@ VELOCITY_VARIABLE = "sample_mean_velocity_run"
 CURVE_POINTS = 1000
 
 STABILITY_STYLE = dict(color="k", lw=1.4, ls="-")
-FREE_WALKER_STYLE = dict(color="k", lw=1.2, ls="-")
+FREE_WALKER_STYLE = dict(color="k", lw=1.2, ls="--")   # dashed: told apart from r = r_c
 
 
 # --------------------------------------------------------------------------------------------
