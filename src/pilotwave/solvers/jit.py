@@ -4,7 +4,7 @@ function that the kernels call in their inner loops (numba adapter).
 A kernel's inner loops (the SIMD lanes of ``lanes``, the stages of ``dopri5``) call small
 helpers: the Dormand-Prince stages and controller, ``sincos``/``explog``, the models' equations,
 the feature bookkeeping. They must be inlined: a call that stays a call keeps its loop from
-vectorising and costs reference-count updates (measured: the lane kernel 3-4x slower). numba
+vectorising and costs reference-count updates (measured: the lane kernel 3-8x slower). numba
 offers two ways:
 
 * ``inline="always"`` inlines numba's IR before type inference: every call site gets a deep
