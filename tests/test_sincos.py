@@ -390,15 +390,17 @@ def _functions(asm: str) -> dict[str, str]:
 
 @pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86-64 asm only")
 @pytest.mark.skipif(not _host_has("avx2", "fma"), reason="needs AVX2 and FMA")
-def test_a_loop_over_16_lanes_vectorises():
-    lanes = 16
+def test_a_loop_of_sincos_vectorises():
+    """A loop over x[i] that calls ``sincos`` compiles to packed FMAs and no call. Its trip
+    count is known only at run time: LLVM inlines ``sincos`` (``jit.inlined``) after its
+    function passes, which fully unroll a constant 16-iteration loop of bare calls first, so
+    such a toy loop has nothing left to vectorise; the lane kernel's loops carry more than one
+    call each and vectorise (tests/test_lanes.py counts their packed FMAs)."""
 
     @nb.njit(error_model="numpy")
     def lane_loop(x, s, c):
-        for b in range(x.shape[0] // lanes):
-            for j in range(lanes):
-                i = b * lanes + j
-                s[i], c[i] = S.sincos(x[i])
+        for i in range(x.shape[0]):
+            s[i], c[i] = S.sincos(x[i])
 
     x = np.linspace(-1e4, 1e4, 64)
     s, c = np.empty(64), np.empty(64)
@@ -412,8 +414,8 @@ def test_a_loop_over_16_lanes_vectorises():
     packed_fma = len(re.findall(r"\bvfn?m(?:add|sub)\w*pd\s.*[yz]mm", kernel))
     packed = len(re.findall(r"\bv\w+pd\s.*[yz]mm", kernel))
     print(f"\nkernel: {packed_fma} packed FMAs, {packed} packed pd instructions on ymm/zmm")
-    # 17 FMAs per sincos, 16 lanes: at least 2 full vectors' worth
-    assert packed_fma >= 2 * 17
+    # 17 FMAs per sincos: at least one vector's worth
+    assert packed_fma >= 17
     assert not re.search(r"\b(sin|cos)(@PLT)?\b", kernel)
     assert "call" not in kernel
 
