@@ -129,6 +129,7 @@ def _sizes():
             if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 continue
             numba = any("njit" in ast.unparse(d) or "jit(" in ast.unparse(d)
+                        or ast.unparse(d) == "inlined"      # solvers/jit.py's decorator
                         for d in node.decorator_list)
             if node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES and not numba:
                 functions.add((rel, node.name))
@@ -151,11 +152,6 @@ def test_no_citation_outside_the_repository():
     root = PACKAGE.parents[1]
     hits = [f"{p.relative_to(root)}:{i}" for d in ("src", "tests")
             for p in sorted((root / d).rglob("*.py")) if p.name != "test_architecture.py"
-            for i, line in enumerate(p.read_text().splitlines(), 1) if "DESIGN Sec" in line
-            and p.relative_to(root).as_posix() not in LEAD_OWNED]
+            for i, line in enumerate(p.read_text().splitlines(), 1) if "DESIGN Sec" in line]
     assert not hits, hits
 
-
-# the kernel work's files, edited elsewhere at the moment: model/full.py still cites the old
-# design file in one docstring (initial_state: docs/models.md, "Initial conditions")
-LEAD_OWNED = {"src/pilotwave/model/full.py"}

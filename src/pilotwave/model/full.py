@@ -77,7 +77,7 @@ def free_walker_speed(params: Params) -> float:
 
 
 def initial_state(params: Params, ic: InitialCondition) -> np.ndarray:
-    """The paper's initial conditions (DESIGN Sec. 1)."""
+    """The paper's initial conditions (docs/models.md, "Initial conditions")."""
     x0 = ic.position(params)
     if ic.kind == "stationary":
         y = np.array([x0, 0.0, 0.0, 0.0])
