@@ -1,4 +1,4 @@
-"""ns per sine and per sincos: glibc, pilotwave.solvers.sincos and numpy (issue 5, item 2).
+"""ns per sine and per sincos: glibc, pilotwave.numerics.sincos and numpy (issue 5, item 2).
 
 Every row runs over the same ``--n`` arguments, uniform in [-range, range], one thread, and
 reports the best of ``--repeat`` passes. The loops are:
@@ -33,7 +33,7 @@ import time
 import numba as nb
 import numpy as np
 
-from pilotwave.solvers.sincos import sin, sincos
+from pilotwave.numerics.sincos import sin, sincos
 
 LANES = 16
 

@@ -9,10 +9,9 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "pilotwave"
 
-# Import ties allowed for now, as (importer, imported) edges. Empty: every cycle is gone. (The
-# kernels' tie solvers.lanes -> model.full/lowmemory, which the models' solvers.sincos import
-# closed into a cycle, no longer closes one: solvers/__init__ imports neither.) Add an edge here
-# only with the issue that will remove it.
+# Import ties allowed for now, as (importer, imported) edges. Empty: every cycle is gone (the
+# models take their sine from the bottom package ``numerics``, not from ``solvers``, whose lanes
+# name the paper's models). Add an edge here only with the issue that will remove it.
 KNOWN_CYCLE_EDGES: set[tuple[str, str]] = set()
 
 MAX_FUNCTION_LINES = 80
@@ -129,7 +128,7 @@ def _sizes():
             if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 continue
             numba = any("njit" in ast.unparse(d) or "jit(" in ast.unparse(d)
-                        or ast.unparse(d) == "inlined"      # solvers/jit.py's decorator
+                        or ast.unparse(d) == "inlined"      # numerics/jit.py's decorator
                         for d in node.decorator_list)
             if node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES and not numba:
                 functions.add((rel, node.name))

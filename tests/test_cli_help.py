@@ -88,9 +88,21 @@ def test_unknown_model_lists_the_names_first(command, tmp_path, capsys, monkeypa
 
 
 @pytest.mark.parametrize("n, text", [(-0.0, "0"), (-1e-9, "0"), (0.4, "0"), (3.0, "+3"),
-                                     (-2.0, "-2"), (-0.6, "-1")])
+                                     (-2.0, "-2"), (-0.6, "-1"), (float("nan"), "n/a")])
 def test_shift_per_period_never_prints_minus_zero(n, text):
     assert signed_wavelengths(n) == text
+
+
+def test_json_shift_per_period_is_never_minus_zero(capsys, monkeypatch):
+    """Fig. 3(d)'s back-and-forth orbit returns with x shifted by a tiny negative multiple of
+    the wavelength: rounded, that is -0.0, which `--json` printed as such."""
+    import json
+
+    rc, out, _ = run(["classify", "--A", "1", "--B", "5", "--sigma", "8", "--r", "15", "--json"],
+                     capsys, monkeypatch)
+    res = json.loads(out)
+    assert rc == 0 and res["behavior"] == "back_and_forth"
+    assert res["x_shift_per_period"] < 0 and '"wavelengths_per_period": 0.0' in out
 
 
 def test_times_are_kept_in_one_place(capsys, monkeypatch):

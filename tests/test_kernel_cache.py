@@ -20,10 +20,12 @@ from pathlib import Path
 import pytest
 
 import pilotwave
+from pilotwave.solvers import cache
 
 PROBE = """
 import json
-from pilotwave.solvers import explog, cache
+from pilotwave.numerics import explog
+from pilotwave.solvers import cache
 from pilotwave.model import FULL
 from pilotwave.solvers.dopri5 import stabilise_cache_identity
 explog.log(2.0)
@@ -84,7 +86,7 @@ def test_unwritable_package_caches_user_wide(tmp_path):
     site = _install(tmp_path)
     # a package directory in which __pycache__ cannot be created (a plain file is in the way:
     # unlike permission bits, this holds for root too)
-    for pkg in ("solvers", "model"):
+    for pkg in cache.PACKAGES:
         (site / "pilotwave" / pkg / "__pycache__").write_text("not a directory")
     first = _probe(site, tmp_path)
     assert first["misses"] == 1

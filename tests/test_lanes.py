@@ -161,6 +161,10 @@ def test_lane_loops_are_vectorised():
     asm = block.inspect_asm(block.signatures[0])
     packed = len(re.findall(r"\bv\w+pd\s[^\n]*[yz]mm", asm))
     assert packed > 500, packed
+    # the equations' sine in vector form: stages 2-7 evaluate rhs and jvp, 12 reductions of 17
+    # FMAs each (220 packed FMAs measured with numba's IR inlining and with LLVM's, 2026-12-17)
+    packed_fma = len(re.findall(r"\bvfn?m(?:add|sub)\w*pd\s[^\n]*[yz]mm", asm))
+    assert packed_fma >= 12 * 17, packed_fma
     assert not re.search(r"\bsin\b", asm)
     assert LN.lane_kind(get_model("full").rhs) == 1 and LN.lane_kind(get_model("lowmemory").rhs) == 2
 

@@ -1,4 +1,4 @@
-"""Accuracy and code-generation tests of the vectorisable sine (``pilotwave.solvers.sincos``).
+"""Accuracy and code-generation tests of the vectorisable sine (``pilotwave.numerics.sincos``).
 
 The references are independent of the module:
 
@@ -31,8 +31,8 @@ import numba as nb
 import numpy as np
 import pytest
 
-from pilotwave.solvers import explog as E
-from pilotwave.solvers import sincos as S
+from pilotwave.numerics import explog as E
+from pilotwave.numerics import sincos as S
 
 LIMIT = S.SINCOS_MAX_ARG
 HALF_PI = math.pi / 2
@@ -502,7 +502,7 @@ def test_1e8_arguments_within_one_ulp_of_libm():
     assert worst.max() <= 1
 
 
-# ---- the controller's log and exp (solvers/explog.py)
+# ---- the controller's log and exp (numerics/explog.py)
 
 @nb.njit(cache=True)
 def _log_exp(x, y, lo, ex):

@@ -180,7 +180,7 @@ def features_from_batch(res, B: np.ndarray, config: RunConfig, dim: int) -> dict
     f["wavelength"] = wl
     with np.errstate(invalid="ignore", divide="ignore"):
         f["wavelengths_per_period"] = np.where(periodic & np.isfinite(wl),
-                                               np.round(per[:, 2] / wl), np.nan)
+                                               np.round(per[:, 2] / wl) + 0.0, np.nan)  # -0 -> 0
         f["drift_velocity"] = np.where(periodic, per[:, 2] / per[:, 1], f["mean_velocity"])
     f["x_range"] = f["x_max"] - f["x_min"]
     f["t_end"] = config.t_end

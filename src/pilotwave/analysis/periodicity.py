@@ -114,6 +114,9 @@ def wavelength_of(B: np.ndarray | float) -> np.ndarray:
 
 def signed_wavelengths(n: float) -> str:
     """The integer shift per period for display: ``+3``, ``-2``, and ``0`` (never ``-0``, which
-    a rounded small negative float gives with ``:+.0f``)."""
+    a rounded small negative float gives with ``:+.0f``); ``n/a`` for NaN (no potential, or no
+    period)."""
+    if not math.isfinite(n):
+        return "n/a"
     k = int(round(n))
     return f"{k:+d}" if k else "0"

@@ -17,6 +17,7 @@ from typing import Mapping
 import numpy as np
 
 from ..analysis import Behavior, RunConfig, Thresholds, evaluate_points, flag_names
+from ..analysis.periodicity import signed_wavelengths
 from ..config import point_ic
 from ..model import Params, get_model
 from ..model.full import wave_field
@@ -108,7 +109,7 @@ def reasons(f: Mapping[str, float], config: RunConfig, flags: list[str], B: floa
     if p > 0:
         out.append(f"periodic: the return map closes after T = {_g(f['period'])} ({p} maxima of X "
                    f"per period, return distance {f['return_distance']:.2g})")
-        out.append(f"x shifts by {f['wavelengths_per_period']:+.0f} wavelengths per period"
+        out.append(f"x shifts by {signed_wavelengths(f['wavelengths_per_period'])} wavelengths per period"
                    + (" (trapped)" if beh is Behavior.back_and_forth else ""))
     elif "steady" in flags:
         out.append(f"steady walker: velocity ripple below {th.steady_ripple:g} of the speed, "

@@ -22,6 +22,7 @@ import panel as pn
 from bokeh.events import Tap
 
 from ..analysis import Behavior
+from ..analysis.periodicity import signed_wavelengths
 from ..errors import ParameterError
 from ..sweep.access import check_store_path
 from . import figures as F
@@ -399,7 +400,7 @@ class ExploreView:
         self.orbit = orbit
         f = orbit.features
         period = (f"period T = <span class='pw-period'>{f['period']:.4g}</span>, "
-                  f"{f['wavelengths_per_period']:+.0f} wavelengths per period"
+                  f"{signed_wavelengths(f['wavelengths_per_period'])} wavelengths per period"
                   if np.isfinite(f["period"]) else "no period")
         lyap = f"{f['lyapunov']:.4g}" if np.isfinite(f["lyapunov"]) else "not computed"
         self.summary.object = text(

@@ -40,8 +40,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..solvers.jit import inlined
-from ..solvers.sincos import cos, sin
+from ..numerics.jit import inlined
+from ..numerics.sincos import cos, sin
 from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from .base import Model
 from . import full as _full

@@ -7,8 +7,8 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..solvers.jit import inlined
-from ..solvers.sincos import cos, sin
+from ..numerics.jit import inlined
+from ..numerics.sincos import cos, sin
 from .base import Model
 from .params import InitialCondition, Params
 
@@ -19,7 +19,7 @@ def rhs_at(Y, i, P, j, D, k, s):
     P[j + c s], the derivative goes to D[k + c s]. s = 1 is a plain vector; s = the lane count
     is one lane of the lane kernel's rows (``solvers.lanes``), so both kernels evaluate the
     same expressions: x' = X, X' = sigma (Y - X + A sin(B x)), Y' = -XZ + rX - Y, Z' = XY - Z.
-    The sine is ``solvers.sincos.sin`` (below 1 ulp, vectorisable)."""
+    The sine is ``numerics.sincos.sin`` (below 1 ulp, vectorisable)."""
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
     x, X, Yw, Z = Y[i], Y[i + s], Y[i + 2 * s], Y[i + 3 * s]
     D[k] = X

@@ -7,8 +7,8 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..solvers.jit import inlined
-from ..solvers.sincos import cos, sin
+from ..numerics.jit import inlined
+from ..numerics.sincos import cos, sin
 from .base import Model
 from .params import InitialCondition, Params
 

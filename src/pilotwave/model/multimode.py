@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..solvers.sincos import cos, sin
+from ..numerics.sincos import cos, sin
 from ..errors import ParameterError
 from .base import Model
 from .params import InitialCondition, Params

@@ -47,7 +47,7 @@ class Params:
 # largest |initial position|: a double's spacing is 1.2e-4 at 1e12 (x of a walker after a run
 # is resolved to better than 1e-7 of its displacement), 2 at 1e16 (the motion is lost)
 MAX_POSITION = 1e12
-# largest |B x0|: the kernels' sine is exact below 2^30 (solvers/sincos.py) and NaN beyond; half
+# largest |B x0|: the kernels' sine is exact below 2^30 (numerics/sincos.py) and NaN beyond; half
 # of that leaves the motion of any run of practical length room
 MAX_PHASE = 2.0**29
 

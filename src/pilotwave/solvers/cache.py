@@ -9,7 +9,7 @@ files only; numba's own order and places otherwise): the same directories as num
 user-provided (``NUMBA_CACHE_DIR``), in-tree (``__pycache__`` beside the source, when it is
 writable) and user-wide (``~/.cache/numba``, used when the package directory is not writable,
 e.g. a read-only install) locators, with a stamp that adds a hash of every source of
-``solvers`` and ``model`` (``sources_digest``). A changed source makes every kernel's index
+``numerics``, ``solvers`` and ``model`` (``sources_digest``). A changed source makes every kernel's index
 stale, wherever it lives, and numba recompiles; identical sources (a reinstall of the same
 version, which rewrites the files with new times) keep the cache.
 
@@ -24,7 +24,7 @@ import functools
 import hashlib
 from pathlib import Path
 
-PACKAGES = ("solvers", "model")
+PACKAGES = ("numerics", "solvers", "model")
 ROOT = Path(__file__).resolve().parent.parent
 
 

@@ -63,9 +63,9 @@ import numpy as np
 
 from . import features as F
 from . import layout as L
-from .borrow import borrowed
-from .explog import exp, log
-from .jit import inlined
+from ..numerics.borrow import borrowed
+from ..numerics.explog import exp, log
+from ..numerics.jit import inlined
 
 # Butcher tableau of Dormand & Prince (1980).
 A21 = 1.0 / 5.0

@@ -27,8 +27,8 @@ import numba as nb
 import numpy as np
 
 from . import layout as L
-from .explog import log
-from .jit import inlined
+from ..numerics.explog import log
+from ..numerics.jit import inlined
 
 # Indices of the accumulator vector (integers are stored exactly as float64).
 ACC_I_OUT = 0          # next uniform sample index

@@ -38,11 +38,11 @@ from ..model import full as _full
 from ..model import lowmemory as _lowmemory
 from . import features as F
 from . import layout as L
-from .borrow import borrowed
+from ..numerics.borrow import borrowed
 from .dopri5 import (LOG_FACOLD_MIN, advance_time, all_finite, compensation, control,
                      dense_coefficients, error_term, increment, initial_step, next_step, stage2,
                      stage3, stage4, stage5, stage6, step_stop, tally)
-from .jit import inlined
+from ..numerics.jit import inlined
 
 LANES = 16
 """Default lane count: two 256-bit (or 512-bit) vectors per operation, the fastest measured

@@ -15,9 +15,15 @@ offers two ways:
   arithmetic (no fastmath either way; the kernels' results are bitwise those of the IR
   inlining, benchmarks/RESULTS.md, "Compile time"), and the lane kernel compiles in about 50 s.
 
-``forceinline`` is an option of numba's CPU target (``numba.core.cpu.CPUTargetOptions``) that the documentation of
-``njit`` does not list; this module is the one place that relies on it (checked on numba
-0.68.1). A numba without the flag gets ``inline="always"``: slower to compile, same results.
+One difference: LLVM's function passes run before it inlines, and they fully unroll a short
+loop of bare calls with a constant trip count, which then has no loop left to vectorise (a
+16-iteration loop whose body is one ``sincos`` call, tests/test_sincos.py). The kernels' lane
+loops carry more work per iteration and vectorise (tests/test_lanes.py counts their packed FMAs).
+
+``forceinline`` is an option of numba's CPU target (``numba.core.cpu.CPUTargetOptions``) that
+the documentation of ``njit`` does not list; this module is the one place that relies on it
+(checked on numba 0.68.1). A numba without it gets ``inline="always"``: slower to compile, the
+same results.
 """
 
 from __future__ import annotations
