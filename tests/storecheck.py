@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from pilotwave.sweep import CREATED_ATTR, open_store
-from pilotwave.sweep import hooks
+import sweep_hooks as hooks
 
 
 def snapshot(store: Path) -> dict[str, bytes]:
@@ -55,4 +55,5 @@ def interrupt_after_chunks(monkeypatch, n: int) -> None:
         if len(written) == n:
             raise KeyboardInterrupt
 
+    hooks.install(monkeypatch.setattr)
     monkeypatch.setattr(hooks, "after_chunk_written", stop)

@@ -154,3 +154,13 @@ def test_no_citation_outside_the_repository():
             for i, line in enumerate(p.read_text().splitlines(), 1) if "DESIGN Sec" in line]
     assert not hits, hits
 
+
+
+def test_no_test_hook_ships_in_the_package():
+    """The sweep tests' fault injection (delays, dying workers, chunk logs) lives in
+    tests/sweep_hooks.py, wrapped around the package's functions; the package reads no
+    test-only environment variable."""
+    hits = [p.relative_to(PACKAGE).as_posix() for p in sorted(PACKAGE.rglob("*.py"))
+            if "PILOTWAVE_SWEEP_TEST" in p.read_text()]
+    assert not hits, hits
+    assert not (PACKAGE / "sweep" / "hooks.py").exists()

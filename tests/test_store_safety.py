@@ -20,7 +20,7 @@ import pytest
 
 from pilotwave.cli import main
 from pilotwave.sweep import make_spec, open_store, run_sweep_report
-from pilotwave.sweep import hooks
+import sweep_hooks as hooks
 from storecheck import assert_same_bytes, interrupt_after_chunks, snapshot as files
 
 GRID = ["--vary", "A=0.5:2:6", "--vary", "B=1:3:4", "--sigma", "10", "--r", "10",
@@ -199,7 +199,7 @@ def test_a_second_writer_is_refused_naming_the_holder_or_waits(tmp_path, capsys,
 
 
 def run_cli_process(args, env):
-    code = f"from pilotwave.cli import main; main({[str(a) for a in args]!r})"
+    code = hooks.cli_code(args)
     return subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 

@@ -1,7 +1,7 @@
 """Sweeps: specification and ``--vary`` parsing, chunk planning, the Zarr store, resume after
 SIGKILL/SIGINT, refusal of another sweep's store, dask.distributed, progress, memory bounds.
 
-Test-only hooks (``pilotwave.sweep.hooks``): ``PILOTWAVE_SWEEP_TEST_DELAY`` makes the writer sleep
+Test-only hooks (tests/sweep_hooks.py, wrapped around the package's functions): ``PILOTWAVE_SWEEP_TEST_DELAY`` makes the writer sleep
 after each chunk (to kill a sweep after a chosen number of chunks), ``PILOTWAVE_SWEEP_TEST_DIE``
 kills a dask worker mid-chunk once, ``PILOTWAVE_SWEEP_TEST_LOG`` logs every chunk computation.
 """
@@ -30,7 +30,7 @@ from pilotwave.errors import ParameterError
 from pilotwave.model import Params
 from pilotwave.sweep import (CREATED_ATTR, ChunkPlan, SpecMismatchError, StoreError, make_spec,
                              open_store, parse_vary, run_sweep, run_sweep_report)
-from pilotwave.sweep import hooks
+import sweep_hooks as hooks
 from pilotwave.sweep.progress import BarProgress, NoProgress, make_progress
 from pilotwave.sweep.store import STORED, stored_dtype
 from storecheck import assert_same_store, snapshot
@@ -61,7 +61,7 @@ def default_sigint() -> None:
 
 
 def run_subprocess(args, env=None, **kw):
-    code = f"from pilotwave.cli import main; main({[str(a) for a in args]!r})"
+    code = hooks.cli_code(args)
     return subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint, **kw)
 
@@ -482,7 +482,10 @@ def test_a_dying_worker_costs_only_its_chunk(tmp_path, reference, monkeypatch):
     monkeypatch.setenv(hooks.DIE, f"2:{marker}")
     monkeypatch.setenv(hooks.LOG, str(log))
     store = tmp_path / "die.zarr"
-    run_sweep(grid_spec(), store, chunk_size=CHUNK, scheduler="local:2", progress=False)
+    import dask
+
+    with dask.config.set({"distributed.worker.preload": ["sweep_hooks"]}):   # in every worker
+        run_sweep(grid_spec(), store, chunk_size=CHUNK, scheduler="local:2", progress=False)
     assert marker.exists()            # the worker computing chunk 2 did die
     runs = sorted(int(x) for x in log.read_text().split())
     assert runs == [0, 1, 2, 2, 3, 4, 5]

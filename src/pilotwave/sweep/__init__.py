@@ -7,8 +7,8 @@
 
 Modules: ``spec`` (the specification, ``--vary`` parsing, validation), ``plan`` (the chunk
 planner), ``store`` (the Zarr v3 store through xarray, spec checks, resume), ``executors``
-(local, dask.distributed), ``progress`` (the progress bar), ``run`` (``run_sweep``), ``hooks``
-(test-only environment hooks).
+(local, dask.distributed), ``progress`` (the progress bar), ``run`` (``run_sweep``); the store's
+layout is ``schema``. (The sweep tests' fault-injection hooks live in tests/sweep_hooks.py.)
 """
 
 from .executors import compute_chunk, parse_scheduler

@@ -53,7 +53,6 @@ from .. import __version__
 from ..analysis import RunConfig, evaluate_points
 from ..errors import ParameterError
 from ..solvers.batch import SMALL_BATCH
-from . import hooks
 from .plan import Chunk
 from .spec import SweepSpec
 from .store import STORED, stored_dtype
@@ -194,8 +193,6 @@ class LocalExecutor:
     def _run(self, batch: list[Chunk], spec: SweepSpec) -> Iterator[ChunkResult]:
         parts = [spec.points(c.region) for c in batch]
         points = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-        for c in batch:
-            hooks.before_chunk(c.index, in_worker=False)
         t0 = time.perf_counter()
         arrays = compute_chunk(points, spec.config)
         elapsed = time.perf_counter() - t0
@@ -402,7 +399,6 @@ def _worker_warm_up(config: RunConfig, points: dict[str, np.ndarray]) -> str:
 def _worker_task(points: dict[str, np.ndarray], config: RunConfig,
                  index: int) -> tuple[dict[str, np.ndarray], float]:
     _configure_threads()
-    hooks.before_chunk(index, in_worker=True)
     with _kernel_guard():
         if config.model not in _WARM:
             warm_up(config, points)

@@ -20,7 +20,6 @@ import xarray as xr
 
 from ..analysis import Behavior
 from ..errors import ParameterError
-from . import hooks
 from .executors import ClusterOptions, NoWorkersError, make_executor, parse_scheduler
 from .plan import DEFAULT_CHUNK_SIZE, ChunkPlan, check_chunk_size, check_size
 from .progress import make_progress
@@ -172,7 +171,6 @@ def _run(spec: SweepSpec, store: str | os.PathLike | None, target: MemoryStore |
                     computed += res.chunk.size
                     chunks_computed += 1
                     bar.advance(res.chunk.size)
-                    hooks.after_chunk_written()
                 phase_s = time.perf_counter() - t_phase
     except NoWorkersError as exc:
         raise SweepStopped(str(exc), where, done_summary(target)[0], plan.n_chunks) from None
