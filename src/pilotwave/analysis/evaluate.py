@@ -7,23 +7,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..errors import ParameterError, as_float_array, check_finite
-from ..model import InitialCondition, Model, Params, get_model
-from ..model.disorder import DisorderedModel, check_seed, check_strength, disordered
-from ..config import N_MAXIMA_STORED, RunConfig, point_ic, return_tolerance
+from ..errors import ParameterError
+from ..model import InitialCondition, Params
+from ..config import N_MAXIMA_STORED, RunConfig, return_tolerance
 from ..simulation import DEFAULT_RING, run_batch
 from ..solvers import layout as L
 from ..budget import check_step_budget
 from ..solvers.batch import kernel_for
-from ..solvers.presets import max_step_for
 from .classify import REASON_FLAGS, Behavior, Flag, Thresholds, classify, failure_flags, flag_names
 from .periodicity import period_tests, wavelength_of
-
-SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
-# quantities of a disordered model's realisation, swept only with a ``+disorder[...]`` model:
-# they override the strength p[offset] and the seed p[offset + 1] of the packed vector (one
-# compiled rhs serves every realisation), so the model's own strength/seed are defaults.
-DISORDER_SWEEPABLE = ("seed", "strength")
+from ..points import SWEEPABLE, prepare  # SWEEPABLE: re-exported (analysis.SWEEPABLE)
 
 # Scalar outputs per point, in storage order, with units/meaning for the store's attributes.
 OUTPUTS: dict[str, str] = {
@@ -52,68 +45,6 @@ OUTPUTS: dict[str, str] = {
     "t_final": "time the integration ended (t_end, or the exit time with early_exit)",
     "steps_accepted": "accepted steps", "steps_rejected": "rejected steps",
 }
-
-
-def prepare(points: dict[str, np.ndarray], config: RunConfig):
-    """Validated packed parameters, initial states and step caps of N points."""
-    model = get_model(config.model)
-    unknown = set(points) - set(SWEEPABLE)
-    if unknown:
-        raise ParameterError("point", sorted(unknown)[0], f"must be one of {', '.join(SWEEPABLE)}")
-    for name in ("sigma", "r", "A", "B"):
-        if name not in points:
-            raise ParameterError(name, None, "is required")
-    arrays = {k: numeric_1d(k, v) for k, v in points.items()}
-    try:
-        N = int(np.broadcast_shapes(*(a.shape for a in arrays.values()))[0])
-    except (TypeError, ValueError):
-        raise ParameterError("points", {k: np.shape(v) for k, v in points.items()},
-                             "must be numbers or 1-D arrays of one common length") from None
-    cols = {k: np.broadcast_to(a, (N,)) for k, a in arrays.items()}
-    swept_disorder = [k for k in DISORDER_SWEEPABLE if k in cols]
-    if swept_disorder:
-        if not isinstance(model, DisorderedModel):
-            k = swept_disorder[0]
-            raise ParameterError(k, float(cols[k][0]) if N else None,
-                                 "needs a disordered model (--disorder phase:S)")
-    realisations: dict[tuple[float, int], Model] = {}
-    P, Y0, H = [], [], []
-    for j in range(N):
-        params = Params(cols["sigma"][j], cols["r"][j], cols["A"][j], cols["B"][j])
-        ic = point_ic(config, cols["x0"][j] if "x0" in cols else None,
-                      cols["X0"][j] if "X0" in cols else None)
-        y0 = model.initial_state(params, ic)
-        p = model.pack(params)
-        point_model = model
-        if swept_disorder:
-            point_model, p = _realisation(model, p, cols, j, realisations)
-        P.append(p)
-        Y0.append(y0)
-        H.append(max_step_for(point_model, params, y0, config.t_end, config.settings))
-    return model, np.array(P), np.array(Y0), np.array(H), cols
-
-
-def numeric_1d(name: str, v: object) -> np.ndarray:
-    """``v`` as a 1-D float array (a number or a 1-D array of numbers, by name otherwise)."""
-    a = as_float_array(name, v)
-    if a.ndim > 1:
-        raise ParameterError(name, f"array of shape {a.shape}", "must be a number or a 1-D array")
-    return np.atleast_1d(a)
-
-
-def _realisation(model, p: np.ndarray, cols: dict[str, np.ndarray], j: int,
-                 cache: dict[tuple[float, int], Model]) -> tuple[Model, np.ndarray]:
-    """Point j's swept strength/seed written into its packed vector p, and the model of that
-    realisation (for the step cap, whose Jacobian depends on the potential)."""
-    S = check_strength(float(cols["strength"][j])) if "strength" in cols else model.strength
-    n = check_seed(check_finite("seed", cols["seed"][j])) if "seed" in cols else model.seed
-    off = int(p[-1])      # DisorderedModel.offset, without packing again
-    p[off] = S
-    p[off + 1] = float(n)
-    key = (S, n)
-    if key not in cache:
-        cache[key] = disordered(model.base, model.kind, S, n, model.wells)
-    return cache[key], p
 
 
 def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig(), *,

@@ -20,12 +20,12 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..analysis import SWEEPABLE, RunConfig, Thresholds
-from ..analysis.evaluate import prepare
 from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from ..model import Params, get_model
 from ..model.disorder import check_seed
-from ..config import DT_OUT as DEFAULT_DT_OUT, T_END as DEFAULT_T_END, WINDOW as DEFAULT_WINDOW, point_ic
+from ..config import DT_OUT as DEFAULT_DT_OUT, T_END as DEFAULT_T_END, WINDOW as DEFAULT_WINDOW
+from ..config import RunConfig, Thresholds, point_ic
+from ..points import SWEEPABLE, prepare
 from ..budget import check_step_budget, with_budget
 from ..solvers.presets import SolverSettings, resolve_settings
 
@@ -342,7 +342,7 @@ def check_points(spec: SweepSpec) -> None:
     initial position, r > 1 (full) or r > e (low-memory) for the walker IC, disorder strength
     >= 0) is a bound on one quantity, so it holds on the whole grid iff it holds at the corners of
     the box spanned by each axis's minimum and maximum. The corners go through the same
-    ``prepare`` as the integration. A seed axis is also checked value by value (integers).
+    ``points.prepare`` (the model and the configuration) as the integration. A seed axis is also checked value by value (integers).
     """
     extremes = [sorted({float(a.values.min()), float(a.values.max())}) for a in spec.axes]
     corners = list(itertools.product(*extremes))
