@@ -22,304 +22,17 @@ import numpy as np
 import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
 from ..sweep.access import open_sweep  # noqa: F401  (re-exported: its old home)
-from .style import (behavior_cmap, behavior_handles, ic_kind, new_figure, not_computed_handle,
-                    param_text, root_figure, styled, symbol)
-from ..analysis.classify import Behavior
-from ..stability import critical_r
-
-SWEPT = ("A", "B", "sigma", "r", "x0", "X0")
-PARAMS = ("A", "B", "sigma", "r")
-# the higher the rank, the more a quantity belongs on the vertical axis (see module docstring)
-VERTICAL_RANK = {"X0": 5, "r": 4, "A": 3, "sigma": 2, "B": 1, "x0": 0}
-EXTRA_DIMS = ("maximum",)
-VELOCITY_VARIABLE = "sample_mean_velocity_run"
-CURVE_POINTS = 1000
-
-STABILITY_STYLE = dict(color="k", lw=1.4, ls="-")
-FREE_WALKER_STYLE = dict(color="k", lw=1.2, ls="--")   # dashed: told apart from r = r_c
-
-
-# --------------------------------------------------------------------------------------------
-# dataset handling
-
-
-def clean(ds: xr.Dataset) -> xr.Dataset:
-    """Drop the store's bookkeeping (anything along a ``chunk`` dimension)."""
-    if "chunk" in ds.dims:
-        ds = ds.drop_dims("chunk")
-    return ds
-
-
-def swept_dims(ds: xr.Dataset) -> list[str]:
-    """The swept dimensions, in storage order."""
-    if "behavior" in ds:
-        dims = list(ds["behavior"].dims)
-    elif isinstance(ds.attrs.get("swept"), str):
-        dims = ds.attrs["swept"].split()
-    else:
-        dims = [d for d in ds.dims if d not in EXTRA_DIMS and d != "chunk"]
-    return [d for d in dims if d not in EXTRA_DIMS and d != "chunk"]
-
-
-def reduce(ds: xr.Dataset, ndim: int, select: Mapping[str, float] | None = None,
-           keep: tuple[str | None, ...] = ()) -> tuple[xr.Dataset, list[str]]:
-    """Cut ``ds`` down to ``ndim`` swept dimensions.
-
-    ``select`` picks the nearest coordinate value along the given dims; remaining surplus dims
-    (not in ``keep``) take their first value. Returns the cut dataset and its swept dims.
-    """
-    ds = clean(ds)
-    dims = swept_dims(ds)
-    if select:
-        for name, value in select.items():
-            if name not in dims:
-                raise ValueError(f"select: {name!r} is not a swept dimension ({', '.join(dims)})")
-            if name in keep:
-                raise ValueError(f"select: {name!r} is plotted on an axis, it cannot be selected")
-            ds = ds.sel({name: value}, method="nearest")
-        dims = [d for d in dims if d not in select]
-    wanted = [k for k in keep if k is not None]
-    for k in wanted:
-        if k not in dims:
-            raise ValueError(f"{k!r} is not a swept dimension of this dataset "
-                             f"(swept: {', '.join(dims) or 'none'})")
-    if len(dims) < ndim:
-        raise ValueError(f"this figure needs {ndim} swept dimension(s), the dataset has "
-                         f"{len(dims)} ({', '.join(dims) or 'none'})")
-    if len(wanted) > ndim:
-        raise ValueError(f"this figure has {ndim} axis/axes, got {', '.join(wanted)}")
-    remaining = [d for d in dims if d not in wanted]
-    surplus = remaining[ndim - len(wanted):]      # the trailing dims: their first slice
-    for d in surplus:
-        ds = ds.isel({d: 0})
-    return ds, [d for d in dims if d not in surplus]
-
-
-def orient(dims: list[str], x: str | None, y: str | None) -> tuple[str, str]:
-    """(horizontal, vertical) dims of a 2-D map, the paper's orientation unless given."""
-    if x is not None and y is not None:
-        if x == y:
-            raise ValueError("x and y must be different dimensions")
-        return x, y
-    if x is not None:
-        return x, next(d for d in dims if d != x)
-    if y is not None:
-        return next(d for d in dims if d != y), y
-    a, b = dims[:2]
-    return (a, b) if VERTICAL_RANK.get(b, -1) >= VERTICAL_RANK.get(a, -1) else (b, a)
-
-
-def value(ds: xr.Dataset, name: str) -> float | None:
-    """A fixed quantity: a scalar coordinate (after ``select``) or an attribute; else None."""
-    if name in ds.coords and ds[name].ndim == 0:
-        return float(ds[name])
-    v = ds.attrs.get(name)
-    if v is None:
-        return None
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
-
-
-NONNEGATIVE = ("A", "B", "sigma", "r")
-
-
-def edges(c: np.ndarray, name: str | None = None) -> np.ndarray:
-    """Cell edges around coordinate values (midpoints; the ends mirrored; any spacing).
-
-    For a quantity that cannot be negative (A, B, sigma, r) the outer edges stop at 0.
-    """
-    c = np.asarray(c, dtype=float)
-    if c.size == 1:
-        half = 0.5 if c[0] == 0 else 0.05 * abs(c[0])
-        e = np.array([c[0] - half, c[0] + half])
-    else:
-        mid = 0.5 * (c[:-1] + c[1:])
-        e = np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
-    if name in NONNEGATIVE and np.all(c >= 0):
-        e = np.maximum(e, 0.0)
-    return e
-
-
-def fixed_text(ds: xr.Dataset, axes: tuple[str, ...]) -> str:
-    """Title: the fixed parameters, the model and the initial condition."""
-    vals = {n: value(ds, n) for n in SWEPT if n not in axes}
-    text = param_text({k: v for k, v in vals.items() if v is not None},
-                      names=("A", "B", "sigma", "r", "x0", "X0"))
-    ic = ic_kind(ds.attrs)
-    parts = [text] if text else []
-    if ic:
-        parts.append(f"IC {ic}")
-    if ds.attrs.get("model") == "lowmemory":
-        parts.append("low-memory model")
-    return "; ".join(parts)
-
-
-def behavior_codes(da: xr.DataArray) -> np.ma.MaskedArray:
-    """Class codes as a float masked array; unknown codes (uncomputed cells) masked."""
-    vals = np.asarray(da.values, dtype=float)
-    flags = da.attrs.get("flag_values")
-    allowed = np.asarray(flags if flags is not None else [b.value for b in Behavior], dtype=float)
-    return np.ma.masked_array(vals, mask=~np.isin(vals, allowed))
-
-
-def missing_handles(codes: np.ma.MaskedArray) -> list[Any]:
-    """The "not computed" legend entry when some cells have no class yet."""
-    return [not_computed_handle()] if np.ma.getmaskarray(codes).any() else []
-
-
-def speed(ds: xr.Dataset, variable: str, normalise: bool) -> xr.DataArray:
-    """|variable|, divided by the free-walking speed sqrt(r-1) when ``normalise``."""
-    if variable not in ds:
-        raise ValueError(f"the dataset has no variable {variable!r}")
-    out = abs(ds[variable].astype(float))
-    if normalise:
-        if "r" in out.dims:
-            r = ds["r"]
-        else:
-            r = value(ds, "r")
-            if r is None:
-                raise ValueError("normalise=True needs r (a fixed attribute or a swept dim)")
-        free = np.sqrt(xr.where(r > 1.0, r - 1.0, np.nan)) if isinstance(r, xr.DataArray) \
-            else (math.sqrt(r - 1.0) if r > 1.0 else math.nan)
-        if not isinstance(free, xr.DataArray) and not math.isfinite(free):
-            raise ValueError(f"normalise=True needs r > 1 (free walking speed sqrt(r-1)); r = {r:g}")
-        out = out / free
-    return out
-
-
-def speed_label(variable: str, normalise: bool) -> str:
-    if variable.startswith("sample_mean_velocity"):
-        base = r"|\langle X \rangle|"
-    else:
-        escaped = variable.replace("_", r"\_")
-        base = rf"|\mathrm{{{escaped}}}|"
-    return f"${base}/\\sqrt{{r-1}}$" if normalise else f"${base}$"
-
-
-# --------------------------------------------------------------------------------------------
-# overlays
-
-
-def shows_stability_curve(ds: xr.Dataset) -> bool:
-    """The trough's linear stability boundary (a property of the parameters, whatever the
-    start) belongs on the full model's maps: started at rest it bounds the stationary
-    region (Figs. 3, 5), from a walker it shows where the stable state coexists with
-    walkers (Fig. 6a, b). Not on maps of initial conditions (other axes: no curve)."""
-    return ds.attrs.get("model", "full") == "full" and ic_kind(ds.attrs) in ("stationary", "walker")
-
-
-def _grid(lo: float, hi: float, positive: bool = True) -> np.ndarray:
-    lo, hi = min(lo, hi), max(lo, hi)
-    if positive:
-        lo = max(lo, 1e-9 * max(abs(hi), 1.0))
-    if not hi > lo:
-        return np.array([])
-    return np.linspace(lo, hi, CURVE_POINTS)
-
-
-def stability_curve_points(ds: xr.Dataset, x: str, y: str,
-                           xlim: tuple[float, float], ylim: tuple[float, float]
-                           ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Points (x, y) of r = r_c (paper eq. 5) on (sigma, r) or (A, B) axes, else None."""
-    if not shows_stability_curve(ds):
-        return None
-    lims = {x: xlim, y: ylim}
-    pair = {x, y}
-    if pair == {"sigma", "r"}:
-        A, B = value(ds, "A"), value(ds, "B")
-        if A is None or B is None:
-            return None
-        sigma = _grid(*lims["sigma"])
-        if sigma.size == 0:
-            return None
-        curve = {"sigma": sigma, "r": np.asarray(critical_r(sigma, A, B), dtype=float)}
-    elif pair == {"A", "B"}:
-        sigma, r = value(ds, "sigma"), value(ds, "r")
-        if sigma is None or r is None or not sigma > 0 or r < 1.0:
-            return None
-        # r = r_c(sigma, A, B) = 1 + AB sigma/(sigma+1) is the hyperbola AB = c
-        c = (r - 1.0) / (float(critical_r(sigma, 1.0, 1.0)) - 1.0)
-        B = _grid(*lims["B"])
-        if B.size == 0:
-            return None
-        curve = {"B": B, "A": c / B}
-    else:
-        return None
-    return curve[x], curve[y]
-
-
-def draw_stability_curve(ax: Axes, ds: xr.Dataset, x: str, y: str) -> Line2D | None:
-    xlim, ylim = ax.get_xlim(), ax.get_ylim()
-    pts = stability_curve_points(ds, x, y, xlim, ylim)
-    if pts is None:
-        return None
-    px, py = pts
-    visible = ((px >= min(xlim)) & (px <= max(xlim)) & (py >= min(ylim)) & (py <= max(ylim)))
-    if not visible.any():   # e.g. the hyperbola AB = c lies beyond the plotted (A, B) range
-        return None
-    (line,) = ax.plot(*pts, label="linear stability, $r = r_c$", gid="stability_curve",
-                      **STABILITY_STYLE)
-    ax.set_xlim(xlim)
-    ax.set_ylim(ylim)
-    return line
-
-
-def draw_free_walker(ax: Axes, ds: xr.Dataset, x: str, y: str) -> list[Line2D]:
-    """X0 = +-sqrt(r-1) on maps with an X0 axis (r fixed: straight lines; r swept: curves)."""
-    if "X0" not in (x, y):
-        return []
-    xlim, ylim = ax.get_xlim(), ax.get_ylim()
-    other = y if x == "X0" else x
-    lines: list[Line2D] = []
-    signs: list[float] = []
-    if other == "r":
-        rlim = xlim if x == "r" else ylim
-        r = _grid(max(min(rlim), 1.0), max(rlim))
-        if r.size == 0:
-            return []
-        for s in (1.0, -1.0):
-            v = s * np.sqrt(r - 1.0)
-            pts = (r, v) if x == "r" else (v, r)
-            lines += ax.plot(*pts, gid="free_walker", **FREE_WALKER_STYLE)
-            signs.append(s)
-    else:
-        r = value(ds, "r")
-        if r is None or not r > 1.0:
-            return []
-        vlim = ylim if y == "X0" else xlim
-        for s in (1.0, -1.0):
-            v = s * math.sqrt(r - 1.0)
-            if not min(vlim) <= v <= max(vlim):
-                continue
-            draw = ax.axhline if y == "X0" else ax.axvline
-            lines.append(draw(v, gid="free_walker", **FREE_WALKER_STYLE))
-            signs.append(s)
-    if lines:   # the legend names the lines drawn: +-, + or - sqrt(r-1)
-        sign = r"\pm" if len(set(signs)) == 2 else ("" if signs[0] > 0 else "-")
-        lines[0].set_label(rf"free walker, $X_0 = {sign}\sqrt{{r-1}}$")
-    ax.set_xlim(xlim)
-    ax.set_ylim(ylim)
-    return lines
-
-
-def _overlays(ax: Axes, ds: xr.Dataset, x: str, y: str, stability_curve: bool,
-              free_walker: bool) -> list[Line2D]:
-    drawn: list[Line2D] = []
-    if stability_curve:
-        line = draw_stability_curve(ax, ds, x, y)
-        if line is not None:
-            drawn.append(line)
-    if free_walker:
-        walker = draw_free_walker(ax, ds, x, y)
-        drawn += walker[:1]
-    return drawn
+from .style import behavior_cmap, behavior_handles, new_figure, root_figure, styled, symbol
+# the dataset helpers and guide curves were defined here; their names stay importable from here
+from .dataset import (EXTRA_DIMS, PARAMS, SWEPT, VELOCITY_VARIABLE, VERTICAL_RANK,  # noqa: F401
+                      behavior_codes, clean, edges, fixed_text, missing_handles, orient, reduce,
+                      speed, speed_label, swept_dims, value)
+from .guides import (FREE_WALKER_STYLE, STABILITY_STYLE, draw_free_walker,  # noqa: F401
+                     draw_guides, draw_stability_curve, shows_stability_curve,
+                     stability_curve_points, stability_thresholds)
 
 
 def _axes(ax: Axes | None, width: float, height: float) -> tuple[Figure, Axes]:
@@ -362,7 +75,7 @@ def behavior_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
     mesh.set_gid("behavior")
     ax.set_xlim(ex.min(), ex.max())
     ax.set_ylim(ey.min(), ey.max())
-    extra = _overlays(ax, sub, x, y, stability_curve, free_walker)
+    extra = draw_guides(ax, sub, x, y, stability_curve, free_walker)
     ax.set_xlabel(symbol(x))
     ax.set_ylabel(symbol(y))
     if legend:
@@ -401,7 +114,7 @@ def velocity_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
         ax.set_ylim(ey.min(), ey.max())
     art.set_gid("velocity")
     fig.colorbar(art, ax=ax, label=label)
-    extra = _overlays(ax, sub, x, y, stability_curve, free_walker)
+    extra = draw_guides(ax, sub, x, y, stability_curve, free_walker)
     if extra:  # inside the axes: above them it collides with a long (panel-labelled) title
         ax.legend(handles=extra, loc="best", fontsize="small", frameon=True, framealpha=0.85)
     ax.set_xlabel(symbol(x))
@@ -419,24 +132,6 @@ def _one_dim(ds: xr.Dataset, x: str | None, select: Mapping[str, float] | None
              ) -> tuple[xr.Dataset, str]:
     sub, dims = reduce(ds, 1, select, keep=(x,))
     return sub, (x or dims[0])
-
-
-def stability_thresholds(ds: xr.Dataset, p: str, lo: float, hi: float) -> np.ndarray:
-    """Values of the swept ``p`` in [lo, hi] where r crosses r_c (1-D sweeps)."""
-    if p not in PARAMS or not shows_stability_curve(ds):
-        return np.array([])
-    vals = {n: value(ds, n) for n in PARAMS if n != p}
-    if any(v is None for v in vals.values()):
-        return np.array([])
-    grid = _grid(lo, hi, positive=p != "r")
-    if grid.size == 0:
-        return np.array([])
-    vals[p] = grid
-    f = vals["r"] - np.asarray(critical_r(vals["sigma"], vals["A"], vals["B"]), dtype=float)
-    f = np.broadcast_to(f, grid.shape)
-    i = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
-    # linear interpolation of the crossing
-    return grid[i] - f[i] * (grid[i + 1] - grid[i]) / (f[i + 1] - f[i])
 
 
 @styled
