@@ -16,6 +16,7 @@ from pilotwave.stability import critical_r
 
 rp = importlib.import_module("pilotwave.paper.reproduce")
 report = importlib.import_module("pilotwave.paper.report")
+verdicts = importlib.import_module("pilotwave.paper.verdicts")
 
 
 def map_from(panel: MapPanel, rule) -> xr.Dataset:
@@ -55,7 +56,7 @@ def write(tmp_path, monkeypatch, names, rule):
         return map_from(panel, rule)
 
     monkeypatch.setattr(rp, "run_map", fake_map)       # the figures drawn
-    monkeypatch.setattr(report, "run_map", fake_map)   # the stores the report reads
+    monkeypatch.setattr(verdicts, "run_map", fake_map)  # the stores the report reads
     monkeypatch.setattr(report, "classify_point", lambda p, ic, cfg: {
         "behavior": "irregular", "lyapunov": 0.3, "maxima_per_period": 0, "period": np.nan,
         "wavelengths_per_period": np.nan})

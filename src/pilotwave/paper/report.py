@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -32,86 +32,11 @@ from ..model import Params
 from ..sweep.access import open_sweep
 from ..solvers import resolve_settings
 from ..stability import analyze, critical_r
-from .recipes import FIGURES, MapPanel
-from .runner import curve, dip_and_peak, run_map, store_path
-
-NAMED = [  # (figure panel, (A, B, sigma, r), the paper's words)
-    ("3(d)", (1, 5, 8, 15), "back_and_forth"),
-    ("3(e)", (1, 5, 20, 15), "runaway"),
-    ("3(f)", (1, 5, 4.5, 19.5), "irregular"),
-    ("4(a)", (1, 5, 10, 10), "back_and_forth"),
-    ("4(b)", (1, 5, 10, 40), "irregular"),
-    ("4(c)", (1.05, 9, 10, 10), "irregular"),
-    ("4(d)", (0.6, 1.55, 10, 10), "irregular"),
-]
-
-
-MOST = 0.90
-SOME = 0.01
-AGREES, DIFFERS, NOT_COMPARABLE = "agrees", "differs", "not comparable"
-
-
-@dataclass
-class Claim:
-    """One claim of the paper, the verdict of this run and the number behind it."""
-
-    where: str
-    claim: str
-    verdict: str
-    number: str
-
-
-def judged(ok: bool | None) -> str:
-    return NOT_COMPARABLE if ok is None else (AGREES if ok else DIFFERS)
-
-
-def claim_table(claims: list[Claim], with_where: bool = True) -> list[str]:
-    head = "| figure | claim of the paper | verdict | this run |" if with_where else \
-        "| claim of the paper | verdict | this run |"
-    rows = [head, "|---|---|---|---|" if with_where else "|---|---|---|"]
-    for c in claims:
-        cells = ([c.where] if with_where else []) + [c.claim, f"**{c.verdict}**", c.number]
-        rows.append("| " + " | ".join(cells) + " |")
-    return rows
-
-
-class Run:
-    """The stores this report may read: those of the figures drawn now, and any other already
-    in the output folder (never computed here)."""
-
-    def __init__(self, opts, names: list[str]) -> None:
-        self.opts, self.names = opts, set(names)
-
-    def map(self, fig: str, label: str):
-        panel = _panel(fig, label)
-        if fig in self.names or store_path(self.opts, panel).exists():
-            return run_map(panel, self.opts)
-        return None
-
-
-def _panel(fig: str, label: str) -> MapPanel:
-    return next(p for p in FIGURES[fig].panels if isinstance(p, MapPanel) and p.label == label)
-
-
-def _fractions(codes: np.ndarray) -> dict[str, float]:
-    codes = np.asarray(codes).ravel()
-    n = max(codes.size, 1)
-    return {b.name: float(np.sum(codes == b)) / n for b in Behavior}
-
-
-def _fmt_fr(fr: dict[str, float]) -> str:
-    return ", ".join(f"{k} {100 * v:.1f} %" for k, v in fr.items() if v > 0) or "none"
-
-
-def _transitions(codes: np.ndarray, axis: int) -> float:
-    """Mean number of class changes along ``axis`` (per transect)."""
-    c = np.asarray(codes)
-    return float(np.mean(np.sum(np.diff(c, axis=axis) != 0, axis=axis)))
-
-
-
-def _pct(x: float) -> str:
-    return "n/a" if x is None or not math.isfinite(x) else f"{100 * x:.1f} %"
+from .recipes import FIGURES
+from .runner import curve, dip_and_peak, store_path
+from .verdicts import (NAMED, MOST, SOME, AGREES, DIFFERS, NOT_COMPARABLE, Claim, judged,
+                       claim_table, Run, map_panel, fractions, format_fractions, transitions,
+                       percent)
 
 
 def section_named(lines: list[str], claims: list[Claim], opts, names: set[str]) -> None:
@@ -152,7 +77,7 @@ def section_stability(lines: list[str], claims: list[Claim], run: Run) -> None:
     for label, ds in maps.items():
         if ds is None:
             continue
-        panel = _panel("fig3", label)
+        panel = map_panel("fig3", label)
         beh = ds["behavior"].transpose("sigma", "r").values
         S, R = np.meshgrid(ds["sigma"].values, ds["r"].values, indexing="ij")
         rc = critical_r(S, panel.fixed["A"], panel.fixed["B"])
@@ -160,36 +85,36 @@ def section_stability(lines: list[str], claims: list[Claim], run: Run) -> None:
         band = (R > rc) & (R < rc + 2.0)
         st_below = np.mean(beh[below] == Behavior.stationary) if below.any() else math.nan
         un_above = np.mean(beh[above] != Behavior.stationary) if above.any() else math.nan
-        fr_band = _fractions(beh[band])
+        fr_band = fractions(beh[band])
         lines.append(f"| 3({label}) (A, B) = ({panel.fixed['A']}, {panel.fixed['B']}) | "
-                     f"{_pct(st_below)} | {_pct(un_above)} | "
-                     f"{_fmt_fr(fr_band)} | {_fmt_fr(_fractions(beh))} |")
+                     f"{percent(st_below)} | {percent(un_above)} | "
+                     f"{format_fractions(fr_band)} | {format_fractions(fractions(beh))} |")
         where = f"Fig. 3({label})"
         local.append(Claim(where, "stationary below the black curve r_c (eq. 5)",
                            judged(st_below >= MOST if below.any() else None),
-                           f"{_pct(st_below)} of the cells below r_c stationary"))
+                           f"{percent(st_below)} of the cells below r_c stationary"))
         local.append(Claim(where, "unsteady above r_c", judged(un_above >= MOST if above.any() else None),
-                           f"{_pct(un_above)} of the cells above r_c unsteady"))
+                           f"{percent(un_above)} of the cells above r_c unsteady"))
         unsteady = {k: v for k, v in fr_band.items() if k != "stationary"}
         total = sum(unsteady.values())
         if label == "a":
             sel = band & (S > 6.0)
-            fr6 = _fractions(beh[sel]) if sel.any() else {}
+            fr6 = fractions(beh[sel]) if sel.any() else {}
             three = ("back_and_forth", "runaway", "irregular")
             ok = bool(fr6) and all(fr6.get(k, 0.0) >= SOME for k in three)
             local.append(Claim(where, "just above r_c for sigma > 6, a mixture of all three unsteady behaviours",
-                               judged(ok if fr6 else None), _fmt_fr(fr6) if fr6 else "no such cells"))
+                               judged(ok if fr6 else None), format_fractions(fr6) if fr6 else "no such cells"))
             ab = beh[above]
             counts = {b.name: float(np.mean(ab == b)) for b in Behavior if b != Behavior.stationary}
             top = max(counts, key=counts.get)
             local.append(Claim(where, "a large region above r_c of runaway walkers",
                                judged(top == "runaway"),
-                               f"most frequent class above r_c: {top} ({_pct(counts[top])})"))
+                               f"most frequent class above r_c: {top} ({percent(counts[top])})"))
         else:
             bf = unsteady.get("back_and_forth", 0.0) / total if total else math.nan
             local.append(Claim(where, "only back-and-forth walkers just above r_c",
                                judged(bf >= MOST if total else None),
-                               f"back-and-forth {_pct(bf)} of the unsteady cells in the band"))
+                               f"back-and-forth {percent(bf)} of the unsteady cells in the band"))
     lines += ["", "Stationary cells above r_c are trajectories that had not yet left the trough "
               "by t_end: started on the trough, the only perturbation is the round-off "
               "sin(fl(pi)) ~ 1e-16, and the departure takes about ln(1e16)/max Re(lambda); "
@@ -214,7 +139,7 @@ def _stable_region(ds, sigma: float, r: float) -> np.ndarray:
 
 def _alternation(beh: np.ndarray) -> tuple[float, dict[str, float]]:
     """Class changes per transect along B (axis 1) and the classes of the unsteady cells."""
-    return _transitions(beh, 1), _fractions(beh[beh != Behavior.stationary])
+    return transitions(beh, 1), fractions(beh[beh != Behavior.stationary])
 
 
 def section_ab(lines: list[str], claims: list[Claim], run: Run) -> None:
@@ -228,16 +153,16 @@ def section_ab(lines: list[str], claims: list[Claim], run: Run) -> None:
     for label, ds in maps.items():
         if ds is None:
             continue
-        panel = _panel("fig5", label)
+        panel = map_panel("fig5", label)
         s, r = panel.fixed["sigma"], panel.fixed["r"]
         beh = ds["behavior"].transpose("A", "B").values
         stable = _stable_region(ds, s, r)
         st = float(np.mean(beh[stable] == Behavior.stationary)) if stable.any() else math.nan
-        lines.append(f"| 5({label}) | ({s:g}, {r:g}) | {_fmt_fr(_fractions(beh))} | "
-                     f"{_transitions(beh, 1):.1f} | {_transitions(beh, 0):.1f} | {_pct(st)} |")
+        lines.append(f"| 5({label}) | ({s:g}, {r:g}) | {format_fractions(fractions(beh))} | "
+                     f"{transitions(beh, 1):.1f} | {transitions(beh, 0):.1f} | {percent(st)} |")
         if stable.any():
             local.append(Claim(f"Fig. 5({label})", "stationary inside the black curve (r < r_c)",
-                               judged(st >= MOST), f"{_pct(st)} of {int(stable.sum())} cells"))
+                               judged(st >= MOST), f"{percent(st)} of {int(stable.sum())} cells"))
     b = maps.get("b")
     if b is not None:
         low = b.where(b["A"] < 0.5, drop=True)["behavior"].transpose("A", "B").values
@@ -245,7 +170,7 @@ def section_ab(lines: list[str], claims: list[Claim], run: Run) -> None:
         two = sorted(fr, key=fr.get, reverse=True)[:2]
         ok = changes >= 4.0 and set(two) == {"back_and_forth", "runaway"}
         text = (f"at A < 0.5 the class changes {changes:.1f} times per transect along B; "
-                f"unsteady cells {_fmt_fr(fr)}")
+                f"unsteady cells {format_fractions(fr)}")
         lines += ["", f"The checkerboard of Fig. 5(b) (sigma = r = 35, low A): {text}. "
                   "Verdict rule: at least 4 changes per transect between back-and-forth and "
                   "runaway walkers, the two most frequent unsteady classes.", ""]
@@ -263,7 +188,7 @@ def section_multistability(lines: list[str], claims: list[Claim], run: Run) -> N
     local: list[Claim] = []
     for lab5, lab6 in (("b", "a"), ("f", "b")):
         d6 = maps6[lab6]
-        p6 = _panel("fig6", lab6)
+        p6 = map_panel("fig6", lab6)
         d5 = run.map("fig5", lab5)
         where = f"Figs. 5({lab5}), 6({lab6})"
         words = ("the low-A checkerboard of Fig. 5(b) is replaced by runaway walkers" if lab6 == "a"
@@ -273,45 +198,45 @@ def section_multistability(lines: list[str], claims: list[Claim], run: Run) -> N
             continue
         low5 = d5["behavior"].where(d5["A"] < 0.5, drop=True).values
         low6 = d6["behavior"].where(d6["A"] < 0.5, drop=True).values
-        f5, f6 = _fractions(low5), _fractions(low6)
+        f5, f6 = fractions(low5), fractions(low6)
         ok = f6.get("runaway", 0.0) >= MOST and f5.get("runaway", 0.0) < MOST
-        text = (f"A < 0.5: stationary IC {_fmt_fr(f5)}; walker IC {_fmt_fr(f6)}")
+        text = (f"A < 0.5: stationary IC {format_fractions(f5)}; walker IC {format_fractions(f6)}")
         lines.append(f"- (sigma, r) = ({p6.fixed['sigma']:g}, {p6.fixed['r']:g}), {text}.")
         local.append(Claim(where, words, judged(ok),
-                           f"runaway {_pct(f5.get('runaway', 0.0))} (stationary IC) -> "
-                           f"{_pct(f6.get('runaway', 0.0))} (walker IC) at A < 0.5"))
+                           f"runaway {percent(f5.get('runaway', 0.0))} (stationary IC) -> "
+                           f"{percent(f6.get('runaway', 0.0))} (walker IC) at A < 0.5"))
     d6b = maps6["b"]
     if d6b is not None:
         beh = d6b["behavior"].transpose("A", "B").values
         stable = _stable_region(d6b, 10.0, 10.0)
-        fr = _fractions(beh[stable]) if stable.any() else {}
+        fr = fractions(beh[stable]) if stable.any() else {}
         lines.append(f"- Fig. 6(b): where the trough is linearly stable (r < r_c), the walker IC "
-                     f"gives {_fmt_fr(fr) if fr else 'no such cells'}.")
+                     f"gives {format_fractions(fr) if fr else 'no such cells'}.")
         local.append(Claim("Fig. 6(b)", "runaway walkers where the stationary state is stable: the two coexist",
                            judged(fr.get("runaway", 0.0) >= SOME if fr else None),
-                           f"runaway {_pct(fr.get('runaway', math.nan))} of the stable cells"))
+                           f"runaway {percent(fr.get('runaway', math.nan))} of the stable cells"))
     for label in "cdef":
         ds = maps6[label]
         if ds is None:
             continue
-        panel = _panel("fig6", label)
+        panel = map_panel("fig6", label)
         u = math.sqrt(panel.fixed["r"] - 1.0)
         beh = ds["behavior"].transpose("x0", "X0")
         near = np.abs(np.abs(ds["X0"]) - u) < 0.15 * u
-        fr_all, fr_near = _fractions(beh.values), _fractions(beh.where(near, drop=True).values)
+        fr_all, fr_near = fractions(beh.values), fractions(beh.where(near, drop=True).values)
         lines.append(f"- Basin 6({label}) (A, B, sigma, r) = ({panel.fixed['A']:g}, "
                      f"{panel.fixed['B']:g}, {panel.fixed['sigma']:g}, {panel.fixed['r']:g}): "
-                     f"{_fmt_fr(fr_all)}; with |X0| within 15 % of sqrt(r-1): {_fmt_fr(fr_near)}; "
-                     f"same class one potential wavelength further in x0: {_pct(_periodic_match(ds, panel))}.")
+                     f"{format_fractions(fr_all)}; with |X0| within 15 % of sqrt(r-1): {format_fractions(fr_near)}; "
+                     f"same class one potential wavelength further in x0: {percent(_periodic_match(ds, panel))}.")
         if label == "c":
             ok = fr_near.get("runaway", 0.0) > 0.5 and fr_all.get("back_and_forth", 0.0) > 0.5
             local.append(Claim("Fig. 6(c)", "runaway near the free-walking speed, back-and-forth for most other starts",
-                               judged(ok), f"runaway {_pct(fr_near.get('runaway', 0.0))} with abs(X0) near "
-                               f"sqrt(r-1); back-and-forth {_pct(fr_all.get('back_and_forth', 0.0))} overall"))
+                               judged(ok), f"runaway {percent(fr_near.get('runaway', 0.0))} with abs(X0) near "
+                               f"sqrt(r-1); back-and-forth {percent(fr_all.get('back_and_forth', 0.0))} overall"))
         if label in "de":
             m = _periodic_match(ds, panel)
             local.append(Claim(f"Fig. 6({label})", "features periodic with the potential (in x0)",
-                               judged(m >= MOST), f"{_pct(m)} of the cells have the class of the cell "
+                               judged(m >= MOST), f"{percent(m)} of the cells have the class of the cell "
                                "one wavelength 2 pi/B further"))
     lines.append("")
     lines += claim_table(local) + [""]
@@ -348,14 +273,14 @@ def section_bragg(lines: list[str], claims: list[Claim], run: Run) -> None:
         bf = B[beh == Behavior.back_and_forth]
         lines.append(f"- {name}: |<X>|/sqrt(r-1) ranges {np.nanmin(v):.3f}-{np.nanmax(v):.3f}; "
                      f"back-and-forth (zero mean velocity) at B in "
-                     f"{_ranges(bf, B)}; classes {_fmt_fr(_fractions(beh))}.")
+                     f"{_ranges(bf, B)}; classes {format_fractions(fractions(beh))}.")
     B, v, beh = curve(walker)
-    fr = _fractions(beh)
+    fr = fractions(beh)
     bf = B[beh == Behavior.back_and_forth]
     near15 = bool(np.any(np.abs(bf - 1.5) < 0.2))
     local.append(Claim("Fig. 7(a, c)", "X0 = sqrt(r-1): runaway for every B except back-and-forth near B = 1.5 (the first dip, to zero)",
                        judged(near15 and fr.get("runaway", 0.0) >= MOST),
-                       f"runaway {_pct(fr.get('runaway', 0.0))}; back-and-forth at B in {_ranges(bf, B)}"))
+                       f"runaway {percent(fr.get('runaway', 0.0))}; back-and-forth at B in {_ranges(bf, B)}"))
     b_dip, b_peak = dip_and_peak(walker, rest)
     u = math.sqrt(float(walker.attrs["r"]) - 1.0)
     tm = np.abs(walker["mean_velocity"].values) / u
@@ -415,7 +340,7 @@ def section_lowmemory(lines: list[str], claims: list[Claim], run: Run) -> None:
     n = codes.size
     n_irr = int(np.sum(codes == Behavior.irregular))
     n_st = int(np.sum(codes == Behavior.stationary))
-    fr = _fractions(codes[codes != Behavior.irregular])
+    fr = fractions(codes[codes != Behavior.irregular])
     local = [
         Claim("App. A", "odd k: stable for r < e, unstable for r > e (eq. A1)",
               judged(res.max_real_part > 0), f"sigma = r = 5: max Re(lambda) = {res.max_real_part:.3f} > 0"),
@@ -427,7 +352,7 @@ def section_lowmemory(lines: list[str], claims: list[Claim], run: Run) -> None:
               f"- Stability boundary r = e for odd k (appendix, eq. A1): at sigma = r = 5, "
               f"max Re(lambda) = {res.max_real_part:.3f} (for odd k the real part sigma (r/e - 1)/2 "
               "of the complex pair does not depend on AB).",
-              f"- Fig. 8 classes, of the {n - n_irr} cells with a regular class: {_fmt_fr(fr)}.",
+              f"- Fig. 8 classes, of the {n - n_irr} cells with a regular class: {format_fractions(fr)}.",
               f"- {n_irr} of {n} cells were classified irregular. The low-memory model is a 2-D "
               "autonomous flow, which cannot be chaotic (Poincare-Bendixson), so these are "
               "integrator artefacts (a long transient or a step-size-limited orbit read as "
@@ -464,7 +389,7 @@ def section_tolerance(lines: list[str], opts) -> None:
                 for b in names[i + 1:]:
                     if beh[a].shape == beh[b].shape:
                         d = float(np.mean(beh[a] != beh[b]))
-                        rows.append(f"| {fig}{panel.label} | {a} vs {b} | {_pct(d)} |")
+                        rows.append(f"| {fig}{panel.label} | {a} vs {b} | {percent(d)} |")
     if rows:
         lines += ["Computed from the stores of this output folder at several presets:", "",
                   "| map | presets | cells that differ |", "|---|---|---|"] + rows + [""]
