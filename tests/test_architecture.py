@@ -20,7 +20,7 @@ MAX_MODULE_LINES = 450
 # is no longer needed, so the list only shrinks). The numba kernels' step loops are exempt:
 # they shrink with the kernel options record (files owned by the kernel work).
 KERNEL_FILES = {"solvers/dopri5.py", "solvers/features.py", "solvers/lanes.py"}
-KNOWN_LONG_MODULES = {"explore/view.py"}
+KNOWN_LONG_MODULES: set[str] = set()
 KNOWN_LONG_FUNCTIONS = {("history.py", "solve_history"), ("plot/theory.py", "schematic")}
 
 

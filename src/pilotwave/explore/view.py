@@ -24,51 +24,15 @@ from bokeh.events import Tap
 from ..analysis import Behavior
 from ..analysis.periodicity import signed_wavelengths
 from ..errors import ParameterError
-from ..sweep.access import check_store_path
 from . import figures as F
 from .jobs import GATE, MapRunner, MapSnapshot
 from .orbit import Orbit, compute_orbit
-from .request import (AXES, COLOURS, DEFAULTS, ICS, MODELS, PRESETS, WAVES, MapRequest,
-                      parse_form)
+from .request import DEFAULTS, MapRequest, parse_form
 from .stored import StoredMap
-from .command import classify_command, sweep_command
-from ..plot import behavior_map, velocity_map
-from .export import map_dataset
-from ..sweep import run_sweep_report
-from ..plot.trajectory import decimate
+from .export import map_dataset, map_png, save_store
+from .page_text import (CHOICES, LABELS, commands_html, counts_text, display_values,
+                        initial_form, point_text, status_text, text, thin)
 
-LABELS = {"x_min": "horizontal min", "x_max": "horizontal max", "y_min": "vertical min",
-          "y_max": "vertical max", "resolution": "resolution (points per axis, <= 256)",
-          "x0": "x0 (custom IC; blank: pi/B)", "X0": "X0 (custom IC)", "t_end": "t_end",
-          "modes": "modes (multimode)", "decay": "decay (bessel-gauss)", "x_axis": "horizontal axis",
-          "y_axis": "vertical axis", "ic": "initial condition", "wave": "wave (multimode)",
-          "colour": "colour by"}
-CHOICES = {"model": MODELS, "wave": ("",) + WAVES, "ic": ICS, "x_axis": AXES, "y_axis": AXES,
-           "preset": PRESETS, "colour": COLOURS}
-
-
-def initial_form(args: dict[str, list[bytes]]) -> dict[str, str]:
-    """The form's starting values: the defaults, overridden by the page's query string
-    (``/?sigma=20&resolution=32``: a view can be bookmarked or shared)."""
-    form = dict(DEFAULTS)
-    for k, v in args.items():
-        if k in form and v:
-            raw = v[-1]
-            form[k] = raw.decode("utf-8", "replace") if isinstance(raw, bytes) else str(raw)
-    return form
-
-
-def display_values(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The four colourable/hovered quantities of a map's arrays."""
-    return {"behavior": values["behavior"], "speed": np.abs(values["sample_mean_velocity_run"]),
-            "lyapunov": values["lyapunov"], "period": values["period"]}
-
-
-def counts_text(behavior: np.ndarray) -> str:
-    b = behavior[np.isfinite(behavior)].astype(int)
-    parts = [f"{x.name} {int(np.count_nonzero(b == x.value))}" for x in Behavior
-             if np.any(b == x.value)]
-    return "counts: " + (", ".join(parts) if parts else "none yet")
 
 
 class ExploreView:
@@ -236,11 +200,7 @@ class ExploreView:
             spec, store = self.request.spec(), "explore.zarr"
         else:
             return ""
-        lines = [sweep_command(spec, store)]
-        if self.selected is not None:
-            lines.append(classify_command(spec.config, self.selected))
-        return ("reproduce this view:<pre style='white-space:pre-wrap;font-size:11px'>"
-                + "\n".join(html.escape(s) for s in lines) + "</pre>")
+        return commands_html(spec, store, self.selected)
 
     # -- the map ---------------------------------------------------------------------------
     def _publish(self, snap: MapSnapshot) -> None:
@@ -249,26 +209,12 @@ class ExploreView:
                                             "lyapunov", "period")}
         data = {"job": snap.job, "values": display_values(shown),
                 "xc": snap.spec.axes[0].values, "yc": snap.spec.axes[1].values,
-                "status": self._status_text(snap), "raw_behavior": snap.values["behavior"].copy()}
+                "status": status_text(snap), "raw_behavior": snap.values["behavior"].copy()}
         with self._pending_lock:
             first = self._pending is None
             self._pending = data
         if first:
             self.doc.add_next_tick_callback(self._draw_pending)
-
-    def _status_text(self, s: MapSnapshot) -> str:
-        shape = " x ".join(str(n) for n in s.spec.shape)
-        if s.error:
-            return f"map {s.job}: <b style='color:#b00020'>failed</b>: {html.escape(s.error)}"
-        if s.cancelled:
-            return f"map {s.job}: cancelled after {s.n_done} of {s.n_total} cells"
-        first = f", first pass {s.first_pass_s:.2f} s" if s.first_pass_s is not None else ""
-        if s.finished:
-            return (f"map {s.job} <b class='pw-done'>done</b>: {shape} cells in "
-                    f"{s.elapsed_s:.2f} s{first}")
-        return (f"map {s.job}: computing {shape}, {s.n_done} of {s.n_total} cells, "
-                f"showing every {s.stride}{'st' if s.stride == 1 else 'th'} cell, "
-                f"{s.elapsed_s:.1f} s{first}")
 
     def _draw_pending(self) -> None:
         with self._pending_lock:
@@ -377,7 +323,7 @@ class ExploreView:
         self._orbit_count += 1
         n = self._orbit_count
         self.summary.object = text(f"<i>computing the orbit at "
-                                   f"{html.escape(_point_text(point))} ...</i>")
+                                   f"{html.escape(point_text(point))} ...</i>")
         self.commands.object = text(self._commands_html())
 
         def work() -> None:
@@ -405,7 +351,7 @@ class ExploreView:
         lyap = f"{f['lyapunov']:.4g}" if np.isfinite(f["lyapunov"]) else "not computed"
         self.summary.object = text(
             f"orbit: <b class='pw-class'>{orbit.behavior}</b> at "
-            f"{html.escape(_point_text(orbit.point))}<br>{period}; Lyapunov exponent {lyap}; "
+            f"{html.escape(point_text(orbit.point))}<br>{period}; Lyapunov exponent {lyap}; "
             f"|&lt;X&gt;| = {abs(f['sample_mean_velocity_run']):.4g}<ul style='margin:2px'>"
             + "".join(f"<li>{html.escape(r)}</li>" for r in orbit.reasons)
             + f"</ul><small>computed in {orbit.compute_s:.2f} s</small>")
@@ -436,7 +382,7 @@ class ExploreView:
         for k, (p, src) in enumerate(self.phase):
             if k < len(pairs):
                 a, b, na, nb = pairs[k]
-                keep = _thin(a, b)
+                keep = thin(a, b)
                 src.data = {"a": a[keep], "b": b[keep]}
                 p.xaxis.axis_label, p.yaxis.axis_label = na, nb
                 p.visible = True
@@ -462,21 +408,11 @@ class ExploreView:
     # -- leaving with something ---------------------------------------------------------------
     def _png(self) -> io.BytesIO:
         """The current map as a paper-style figure (``pilotwave.plot``)."""
-        buf = io.BytesIO()
         if self.shown is None:
-            return buf
-        ds = map_dataset(*self._axes(), self.shown["xc"], self.shown["yc"],
-                         self.shown["values"], self._attrs())
-        colour = self.fields["colour"].value
-        if colour == "behavior":
-            fig = behavior_map(ds)
-        else:
-            var = {"speed": "sample_mean_velocity_run", "lyapunov": "lyapunov",
-                   "period": "period"}[colour]
-            fig = velocity_map(ds, variable=var)
-        fig.savefig(buf, format="png", dpi=150)
-        buf.seek(0)
-        return buf
+            return io.BytesIO()
+        return map_png(map_dataset(*self._axes(), self.shown["xc"], self.shown["yc"],
+                                   self.shown["values"], self._attrs()),
+                       self.fields["colour"].value)
 
     def _axes(self) -> tuple[str, str]:
         if self.stored is not None:
@@ -504,31 +440,9 @@ class ExploreView:
         self.save_msg.object = text(f"writing {html.escape(path)} (the sweep engine, resumable) ...")
 
         def work() -> None:
-            try:
-                check_store_path(Path(path))
-                with GATE.background():
-                    rep = run_sweep_report(spec, path, progress=False)
-                msg = (f"saved {html.escape(path)}: {rep.trajectories} trajectories, "
-                       f"{rep.computed} computed now; open it with <code>pilotwave explore "
-                       f"{html.escape(path)}</code>")
-            except ParameterError as exc:
-                msg = f"<b style='color:#b00020'>not saved</b>: {html.escape(str(exc))}"
-            except Exception as exc:  # noqa: BLE001 - shown on the page, the server lives
-                msg = f"<b style='color:#b00020'>not saved</b>: {html.escape(repr(exc))}"
+            msg = save_store(spec, path)
             self.doc.add_next_tick_callback(partial(setattr, self.save_msg, "object", text(msg)))
 
         threading.Thread(target=work, name="pilotwave-save", daemon=True).start()
 
 
-def _thin(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return decimate(a, b, max_points=3000)
-
-
-def text(content: str) -> str:
-    """A text pane's HTML, inside an element the browser test (and CSS) can find through
-    Panel's shadow DOM."""
-    return f"<div class='pw-text'>{content}</div>"
-
-
-def _point_text(point: dict[str, float]) -> str:
-    return ", ".join(f"{k} = {v:g}" for k, v in point.items())
