@@ -21,7 +21,7 @@ MAX_MODULE_LINES = 450
 # they shrink with the kernel options record (files owned by the kernel work).
 KERNEL_FILES = {"solvers/dopri5.py", "solvers/features.py", "solvers/lanes.py"}
 KNOWN_LONG_MODULES: set[str] = set()
-KNOWN_LONG_FUNCTIONS = {("history.py", "solve_history"), ("plot/theory.py", "schematic")}
+KNOWN_LONG_FUNCTIONS: set[tuple[str, str]] = set()
 
 
 def module_name(path: Path) -> str:

@@ -42,7 +42,6 @@ differences otherwise: they steer Newton's method and the O(h^4) F' term).
 
 from __future__ import annotations
 
-import ctypes
 import math
 import time
 import warnings
@@ -50,98 +49,15 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
-from numba.extending import get_cython_function_address
 
 from .errors import ParameterError, check_range
 from .model import Params
-from .model.waveforms import DEFAULT_DECAY, spectrum
+from .history_forces import (bessel_force, bessel_gauss_force, force_of,  # noqa: F401
+                             modes_force, sin_force)
 
 NEWTON_TOL = 1e-8     # relative Newton correction below which the sums are Taylor-updated
 ORDER = 4             # order of the base scheme (error expansion h^4, h^6, ...)
 NEWTON_MAX = 12
-
-
-# ---------------------------------------------------------------------------------- forces
-# A numba force returns (f(u), f'(u), f''(u)); q is its float64 parameter vector.
-@nb.njit(cache=True)
-def sin_force(u, q):
-    """f = -W' = sin u for W = cos x (the paper's wave)."""
-    s = math.sin(u)
-    return s, math.cos(u), -s
-
-
-@nb.njit(cache=True)
-def modes_force(u, q):
-    """f = sum_j c_j k_j sin(k_j u) (a cosine-sum wave), q = [M, k_1..k_M, c_1..c_M]."""
-    M = int(q[0])
-    f = 0.0
-    fp = 0.0
-    fpp = 0.0
-    for j in range(M):
-        k = q[1 + j]
-        ck = q[1 + M + j] * k
-        s = math.sin(k * u)
-        c = math.cos(k * u)
-        f += ck * s
-        fp += ck * k * c
-        fpp -= ck * k * k * s
-    return f, fp, fpp
-
-
-_dbl = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double)
-_j0 = _dbl(get_cython_function_address("scipy.special.cython_special", "j0"))
-_j1 = _dbl(get_cython_function_address("scipy.special.cython_special", "j1"))
-
-
-@nb.njit(cache=False)
-def _bessel_parts(u):
-    """J0, J1, J1' = J0 - J1/u, J1'' = -J1'/u - (1 - 1/u^2) J1 (limits at u = 0)."""
-    j0 = _j0(u)
-    j1 = _j1(u)
-    if abs(u) < 1e-4:   # series: J1 = u/2 - u^3/16, J1' = 1/2 - 3u^2/16, J1'' = -3u/8
-        return j0, j1, 0.5 - 3.0 * u * u / 16.0, -0.375 * u
-    d1 = j0 - j1 / u
-    return j0, j1, d1, -d1 / u - (1.0 - 1.0 / (u * u)) * j1
-
-
-@nb.njit(cache=False)
-def bessel_force(u, q):
-    """f = -J0'(u) = J1(u): the exact Bessel wave (scipy's cephes j0, j1)."""
-    j0, j1, d1, d2 = _bessel_parts(u)
-    return j1, d1, d2
-
-
-@nb.njit(cache=False)
-def bessel_gauss_force(u, q):
-    """f = -W' for W = J0(u) exp(-(u/delta)^2), q = [delta]:
-    f = e (J1 + a u J0), a = 2/delta^2, e = exp(-u^2/delta^2); derivatives by the chain rule."""
-    a = 2.0 / (q[0] * q[0])
-    e = math.exp(-0.5 * a * u * u)
-    j0, j1, d1, d2 = _bessel_parts(u)
-    g = j1 + a * u * j0                       # f = e g
-    gp = d1 + a * j0 - a * u * j1             # J0' = -J1
-    gpp = d2 - 2.0 * a * j1 - a * u * d1      # J1' = d1
-    ep = -a * u                               # e'/e
-    epp = a * a * u * u - a                   # e''/e
-    return e * g, e * (gp + ep * g), e * (gpp + 2.0 * ep * gp + epp * g)
-
-
-def force_of(wave: str, modes: int | None = None, decay: float | None = None,
-             exact: bool = False):
-    """(force, q) for a named wave form: the M-mode cosine sum of ``waveforms`` (the force
-    the multi-mode model integrates), or with ``exact=True`` the exact (J1-based) profile."""
-    if exact:
-        if wave == "sin":
-            return sin_force, np.zeros(1)
-        if wave == "bessel":
-            return bessel_force, np.zeros(1)
-        if wave == "bessel-gauss":
-            return bessel_gauss_force, np.array([DEFAULT_DECAY if decay is None else float(decay)])
-        raise ParameterError("wave", wave, "must be sin, bessel or bessel-gauss")
-    spec = spectrum(wave, modes, decay)
-    if spec.is_unit_mode():
-        return sin_force, np.zeros(1)
-    return modes_force, np.concatenate([[float(spec.modes)], spec.k_array, spec.c_array])
 
 
 # ---------------------------------------------------------------------------------- kernels
@@ -346,17 +262,9 @@ def _is_numba(fn) -> bool:
     return isinstance(fn, nb.core.registry.CPUDispatcher)
 
 
-def solve_history(force, params: Params, x0: float, X0: float, t_end: float, *,
-                  h: float = 0.02, levels: int = 3, q: np.ndarray | None = None,
-                  fprime=None, fsecond=None, z_max: float = 40.0) -> HistoryResult:
-    """Integrate eq. (2) for the force profile f from rest at ``x0`` kicked to ``X0`` at t = 0.
-
-    ``force``: a numba function ``force(u, q) -> (f, f', f'')`` (fast path), or a Python
-    callable ``f(u)`` accepting a NumPy array, with optional ``fprime``/``fsecond`` (central
-    differences otherwise). ``h`` is the coarsest step (it must divide t_end); ``levels``
-    solutions with h, h/2, ..., h/2^(levels-1) are combined by Richardson extrapolation
-    (error terms h^4, h^6, ...: order 2 levels + 2). Returns values on the grid of step h.
-    """
+def _checked(params: Params, x0: float, X0: float, t_end: float, h: float, levels: int,
+             z_max: float) -> tuple[float, float, float, float, float, int]:
+    """The validated (x0, X0, t_end, h, z_max) and the number of coarse steps N0."""
     if not isinstance(params, Params):
         raise ParameterError("params", params, "must be a pilotwave.model.Params")
     t_end = check_range("t_end", t_end, gt=0.0)
@@ -371,21 +279,55 @@ def solve_history(force, params: Params, x0: float, X0: float, t_end: float, *,
     N0 = int(round(t_end / h))
     if N0 < 1 or abs(N0 * h - t_end) > 1e-9 * t_end:
         raise ParameterError("h", h, f"must divide t_end = {t_end:g}")
+    return x0, X0, t_end, h, z_max, N0
+
+
+def _python_derivatives(force, fprime, fsecond):
+    """f' and f'' of a Python force profile: the given ones, else central differences."""
+    if not callable(force):
+        raise ParameterError("force", force, "must be callable")
+    eps = 1e-4
+    if fprime is None:
+        def fprime(u):
+            return (np.asarray(force(u + eps)) - np.asarray(force(u - eps))) / (2.0 * eps)
+    if fsecond is None:
+        fp_ = fprime
+
+        def fsecond(u):
+            return (np.asarray(fp_(u + eps)) - np.asarray(fp_(u - eps))) / (2.0 * eps)
+    return fprime, fsecond
+
+
+def _richardson(cols: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Richardson extrapolation of solutions with steps h, h/2, ... (error terms h^4, h^6,
+    ...): the best estimate and the size of its last correction (NaN for one level)."""
+    levels = len(cols)
+    T = [list(cols)]
+    for j in range(1, levels):
+        prev = T[-1]
+        fac = 2.0 ** (ORDER + 2 * (j - 1)) - 1.0     # error terms h^4, h^6, h^8, ...
+        T.append([prev[i] + (prev[i] - prev[i - 1]) / fac for i in range(1, len(prev))])
+    best = T[-1][-1]
+    est = np.abs(T[-1][-1] - T[-2][-1]) if levels > 1 else np.full_like(best, np.nan)
+    return best, est
+
+
+def solve_history(force, params: Params, x0: float, X0: float, t_end: float, *,
+                  h: float = 0.02, levels: int = 3, q: np.ndarray | None = None,
+                  fprime=None, fsecond=None, z_max: float = 40.0) -> HistoryResult:
+    """Integrate eq. (2) for the force profile f from rest at ``x0`` kicked to ``X0`` at t = 0.
+
+    ``force``: a numba function ``force(u, q) -> (f, f', f'')`` (fast path), or a Python
+    callable ``f(u)`` accepting a NumPy array, with optional ``fprime``/``fsecond`` (central
+    differences otherwise). ``h`` is the coarsest step (it must divide t_end); ``levels``
+    solutions with h, h/2, ..., h/2^(levels-1) are combined by Richardson extrapolation
+    (error terms h^4, h^6, ...: order 2 levels + 2). Returns values on the grid of step h.
+    """
+    x0, X0, t_end, h, z_max, N0 = _checked(params, x0, X0, t_end, h, levels, z_max)
     W0 = max(1, int(round(z_max / h)))
     numba_f = _is_numba(force)
     if not numba_f:
-        if not callable(force):
-            raise ParameterError("force", force, "must be callable")
-        f = force
-        eps = 1e-4
-        if fprime is None:
-            def fprime(u):
-                return (np.asarray(f(u + eps)) - np.asarray(f(u - eps))) / (2.0 * eps)
-        if fsecond is None:
-            fp_ = fprime
-
-            def fsecond(u):
-                return (np.asarray(fp_(u + eps)) - np.asarray(fp_(u - eps))) / (2.0 * eps)
+        fprime, fsecond = _python_derivatives(force, fprime, fsecond)
     qv = np.zeros(1) if q is None else np.ascontiguousarray(q, dtype=np.float64)
 
     s, r, A, B = params.sigma, params.r, params.A, params.B
@@ -416,20 +358,9 @@ def solve_history(force, params: Params, x0: float, X0: float, t_end: float, *,
         sols_X.append(Xs[::m].copy())
         sols_F.append(F[::m].copy())
     elapsed = time.perf_counter() - t0
-
-    def richardson(cols):
-        T = [list(cols)]
-        for j in range(1, levels):
-            prev = T[-1]
-            fac = 2.0 ** (ORDER + 2 * (j - 1)) - 1.0     # error terms h^4, h^6, h^8, ...
-            T.append([prev[i] + (prev[i] - prev[i - 1]) / fac for i in range(1, len(prev))])
-        best = T[-1][-1]
-        est = np.abs(T[-1][-1] - T[-2][-1]) if levels > 1 else np.full_like(best, np.nan)
-        return best, est
-
-    x, err = richardson(sols_x)
-    X, _ = richardson(sols_X)
-    Fm, _ = richardson(sols_F)
+    x, err = _richardson(sols_x)
+    X, _ = _richardson(sols_X)
+    Fm, _ = _richardson(sols_F)
     return HistoryResult(time=np.arange(N0 + 1) * h, x=x, X=X, memory_force=Fm,
                          error_estimate=err, levels_x=np.array(sols_x), h=h, levels=levels,
                          z_max=z_max, elapsed_s=elapsed, passes_per_step=passes / steps)

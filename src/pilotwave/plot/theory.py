@@ -147,6 +147,39 @@ def _params(params: Any) -> dict[str, float]:
     return {n: float(d[n]) for n in ("sigma", "r", "A", "B")}
 
 
+def _draw_potential(ax: Axes, x: np.ndarray, A: float, B: float,
+                    hmax: float) -> tuple[float, float, np.ndarray, float]:
+    """U(x) = (A/B) cos(Bx) in a band below the wave, scaled to a fixed height: (the band's
+    level, its half-height, U, the scale of U)."""
+    band = -(hmax + 1.0)
+    amp = 0.5 * hmax
+    U = (A / B) * np.cos(B * x) if B > 0 else np.zeros_like(x)
+    scale = amp / (A / B) if (B > 0 and A > 0) else 0.0
+    ax.plot(x, band + scale * U, color=COLORS[Behavior.back_and_forth], lw=1.6, gid="potential")
+    ax.text(x[0], band + amp * 1.25, r"$U(x) = (A/B)\cos(Bx)$", color=COLORS[Behavior.back_and_forth],
+            fontsize=9, va="bottom")
+    return band, amp, U, scale
+
+
+def _draw_forces(ax: Axes, x_d: float, forces: list[tuple[str, float, float]],
+                 half_width: float, A: float) -> None:
+    """An arrow per (label, force, height) from the particle, its length proportional to the
+    force (relative to the largest, never to a round-off-sized one; a minimum length keeps a
+    small force visible); a force at round-off level (e.g. at rest) is written, not drawn."""
+    scale = max(max(abs(f) for _, f, _ in forces), A, 1.0)
+    for label, f, y in forces:
+        if abs(f) <= 1e-9 * scale:   # no force (e.g. at rest): no arrow
+            ax.text(x_d + 0.03 * half_width, y, f"{label} $\\approx$ 0", ha="left",
+                    va="center", fontsize=8.5)
+            continue
+        length = max(0.35 * half_width * abs(f) / scale, 0.08 * half_width)
+        sign = 1.0 if f > 0 else -1.0
+        ax.annotate("", xy=(x_d + sign * length, y), xytext=(x_d, y),
+                    arrowprops=dict(arrowstyle="-|>", color="k", lw=1.2))
+        ax.text(x_d + sign * (length + 0.03 * half_width), y, f"{label} = {f:.3g}",
+                ha="left" if sign > 0 else "right", va="center", fontsize=8.5)
+
+
 @styled
 def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
               half_width: float | None = None) -> Figure:
@@ -180,14 +213,7 @@ def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
     ax.plot(x, h, color=wave_color, lw=1.0)
     ax.axhline(0.0, color="0.6", lw=0.5)
 
-    # potential band below the wave
-    band = -(hmax + 1.0)
-    amp = 0.5 * hmax
-    U = (A / B) * np.cos(B * x) if B > 0 else np.zeros_like(x)
-    scale = amp / (A / B) if (B > 0 and A > 0) else 0.0
-    ax.plot(x, band + scale * U, color=COLORS[Behavior.back_and_forth], lw=1.6, gid="potential")
-    ax.text(x[0], band + amp * 1.25, r"$U(x) = (A/B)\cos(Bx)$", color=COLORS[Behavior.back_and_forth],
-            fontsize=9, va="bottom")
+    band, amp, U, scale = _draw_potential(ax, x, A, B, hmax)
     ax.text(x[0], hmax * 1.05, r"$h(x,t)$", color=wave_color, fontsize=9, va="bottom")
 
     # the particle
@@ -208,19 +234,7 @@ def schematic(state: Sequence[float], params: Any, ax: Axes | None = None, *,
         (r"drag $-\dot{x}_d$", -X, top + 0.65 * hmax),
         (r"$A\sin(Bx_d)$", A * math.sin(B * x_d), band - amp * 1.6),
     ]
-    # arrow lengths relative to the largest force, but never to a round-off-sized one
-    scale = max(max(abs(f) for _, f, _ in forces), A, 1.0)
-    for label, f, y in forces:
-        if abs(f) <= 1e-9 * scale:   # no force (e.g. at rest): no arrow
-            ax.text(x_d + 0.03 * half_width, y, f"{label} $\\approx$ 0", ha="left",
-                    va="center", fontsize=8.5)
-            continue
-        length = max(0.35 * half_width * abs(f) / scale, 0.08 * half_width)
-        sign = 1.0 if f > 0 else -1.0
-        ax.annotate("", xy=(x_d + sign * length, y), xytext=(x_d, y),
-                    arrowprops=dict(arrowstyle="-|>", color="k", lw=1.2))
-        ax.text(x_d + sign * (length + 0.03 * half_width), y, f"{label} = {f:.3g}",
-                ha="left" if sign > 0 else "right", va="center", fontsize=8.5)
+    _draw_forces(ax, x_d, forces, half_width, A)
 
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(band - amp * 2.3, top + 0.95 * hmax)
