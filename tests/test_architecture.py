@@ -20,8 +20,8 @@ MAX_MODULE_LINES = 450
 # is no longer needed, so the list only shrinks). The numba kernels' step loops are exempt:
 # they shrink with the kernel options record (files owned by the kernel work).
 KERNEL_FILES = {"solvers/dopri5.py", "solvers/features.py", "solvers/lanes.py"}
-KNOWN_LONG_MODULES = {"explore/view.py", "paper/report.py", "plot/maps.py"}
-KNOWN_LONG_FUNCTIONS = {("history.py", "solve_history"), ("plot/theory.py", "schematic")}
+KNOWN_LONG_MODULES: set[str] = set()
+KNOWN_LONG_FUNCTIONS: set[tuple[str, str]] = set()
 
 
 def module_name(path: Path) -> str:
@@ -154,3 +154,13 @@ def test_no_citation_outside_the_repository():
             for i, line in enumerate(p.read_text().splitlines(), 1) if "DESIGN Sec" in line]
     assert not hits, hits
 
+
+
+def test_no_test_hook_ships_in_the_package():
+    """The sweep tests' fault injection (delays, dying workers, chunk logs) lives in
+    tests/sweep_hooks.py, wrapped around the package's functions; the package reads no
+    test-only environment variable."""
+    hits = [p.relative_to(PACKAGE).as_posix() for p in sorted(PACKAGE.rglob("*.py"))
+            if "PILOTWAVE_SWEEP_TEST" in p.read_text()]
+    assert not hits, hits
+    assert not (PACKAGE / "sweep" / "hooks.py").exists()
