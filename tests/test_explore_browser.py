@@ -260,3 +260,39 @@ def test_store_shows_its_classes(browser, tmp_path):
     finally:
         rc, out, err = server.stop()
     assert rc == 0, err
+
+
+@needs_browser
+@pytest.mark.parametrize("model, query", [
+    ("lowmemory", "model=lowmemory"),
+    ("multimode", "model=multimode&wave=bessel&modes=4"),
+])
+def test_other_models_map_and_click(browser, model, query):
+    """The model picked in the form runs the map and the clicked orbit: the cell (A, B) =
+    (1, 5) at sigma = 8, r = 15 reports the class that the Python API gives that model with the
+    page's settings (t_end 500, paper preset), on the map and in the orbit panel."""
+    from pilotwave.analysis import RunConfig, classify_point
+    from pilotwave.model import InitialCondition, Params
+    from pilotwave.model.multimode import multimode_model
+    from pilotwave.solvers import resolve_settings
+
+    m = multimode_model("bessel", modes=4) if model == "multimode" else model
+    res = classify_point(Params(sigma=8.0, r=15.0, A=1.0, B=5.0), InitialCondition("stationary"),
+                         RunConfig(model=m, t_end=500.0, settings=resolve_settings("paper")))
+    expected = res["behavior"]   # runaway for both (the full model: back_and_forth)
+    server = Server()
+    try:
+        page = browser.new_page()
+        page.goto(server.url + "?" + SMALL + "&" + query, wait_until="domcontentloaded",
+                  timeout=120_000)
+        wait_text(page, ".pw-status", r"map \d+ done", FIRST_MAP_S)
+        click_cell(page, 5.0, 1.0)
+        wait_text(page, ".pw-orbit", r"sigma = 8", STEP_S)
+        assert text(page, ".pw-class") == expected
+        assert text(page, ".pw-map-class") == expected
+        assert float(text(page, ".pw-period")) == pytest.approx(res["period"], rel=1e-3)
+        assert f"--model {model}" in text(page, ".pw-commands")
+    finally:
+        rc, out, err = server.stop()
+    assert rc == 0, err
+    assert "Traceback" not in err

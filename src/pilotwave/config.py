@@ -3,11 +3,11 @@ thresholds, the run configuration and the initial-condition rules.
 
 The CLI, the paper's recipes, the sweep specification and the store read them from here; the
 Python API takes one ``RunConfig`` (its keyword arguments are a convenience that builds one).
-Layer (docs/architecture.md): above ``model`` and ``solvers`` (a configuration is validated
-against them: model names, tolerance presets), below everything that runs or stores.
+Layer (docs/architecture.md): above ``model`` (a configuration is validated against its model
+names and initial conditions), below ``solvers`` and everything that runs or stores.
 
-``SolverSettings``, its presets and ``resolve_settings`` are defined in ``solvers.presets``
-(the step-cap code beside them needs them below this layer) and are re-exported here.
+``SolverSettings``, the tolerance presets and ``resolve_settings`` are here; the step-size cap
+that the presets switch on (``max_step_for``) is the integrator's, in ``solvers.presets``.
 """
 
 from __future__ import annotations
@@ -18,18 +18,63 @@ import numpy as np
 
 from .errors import ParameterError, check_range
 from .model import IC_KINDS, InitialCondition, Model, get_model
-from .solvers.presets import PRESETS, SolverSettings, resolve_settings
 
 T_END = 2000.0           # end time of a run: the paper's
 DT_OUT = 0.1             # spacing of the uniform output samples
 WINDOW = 0.5             # the analysis window is the second half of the run
 RING = 64                # local maxima of X kept per trajectory for the period test
 N_MAXIMA_STORED = 16     # of which the last ones kept per point in a sweep (bifurcation diagrams)
-PRESET = "default"       # tolerance preset (solvers.presets.PRESETS)
+PRESET = "default"       # tolerance preset (PRESETS below)
 # the analysis window must span at least this many output intervals (the sample means, the
 # x range and the period test need a few samples and maxima; with one sample every trajectory
 # would look stationary)
 MIN_WINDOW_SAMPLES = 10
+
+
+PRESETS: dict[str, tuple[float, float, bool]] = {
+    # name: (rtol, atol, cap the step from the linearisation?)
+    "paper": (1e-3, 1e-6, False),
+    "default": (1e-6, 1e-9, True),
+    "reference": (1e-10, 1e-12, True),
+}
+DEFAULT_MAX_STEPS = 50_000_000
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Resolved integrator settings. ``max_step`` None means: the preset's rule."""
+
+    preset: str = "default"
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    linear_step_cap: bool = True
+    max_step: float | None = None
+    max_steps: int = DEFAULT_MAX_STEPS
+
+    def as_attrs(self) -> dict[str, object]:
+        d = asdict(self)
+        d["max_step"] = "auto" if self.max_step is None else self.max_step
+        d["linear_step_cap"] = int(self.linear_step_cap)
+        d["method"] = "Dormand-Prince 5(4), FSAL, dense output, Kahan-compensated update"
+        return {f"solver_{k}": v for k, v in d.items()}
+
+
+def resolve_settings(preset: str = "default", rtol: float | None = None, atol: float | None = None,
+                     max_step: float | None = None) -> SolverSettings:
+    """The settings of ``preset``, with ``rtol``/``atol``/``max_step`` overriding it."""
+    if isinstance(preset, SolverSettings):
+        return preset
+    if preset not in PRESETS:
+        raise ParameterError("preset", preset, f"must be one of {', '.join(PRESETS)}")
+    p_rtol, p_atol, cap = PRESETS[preset]
+    rtol = p_rtol if rtol is None else check_range("rtol", rtol, gt=0.0, le=0.1)
+    atol = p_atol if atol is None else check_range("atol", atol, gt=0.0)
+    if rtol < 1e-14:
+        raise ParameterError("rtol", rtol, "must be >= 1e-14 (below that round-off dominates)")
+    if max_step is not None:
+        max_step = check_range("max_step", max_step, gt=0.0)
+    return SolverSettings(preset=preset, rtol=rtol, atol=atol, linear_step_cap=cap,
+                          max_step=max_step)
 
 
 def check_times(t_end: float, dt_out: float | None, window: float) -> tuple[float, float, float]:

@@ -60,7 +60,7 @@ def simulate(
                    f"{summary['steps_rejected']} rejected in {tr.elapsed_s:.3f} s; final state "
                    + ", ".join(f"{v}={x:.6g}" for v, x in zip(tr.model.variables, tr.final_state)))
     if summary["status"] != 0:
-        from ..analysis.classify import failure_flags
+        from ..analysis.classify import failure_flags  # here: analysis loads the kernels (numba)
 
         why = failure_flags([summary["status"]], [summary["steps_accepted"]], [tr.final_state])[0]
         fail(why, tr.feature("t_final"), summary["steps_accepted"], tr.settings.max_steps)
@@ -171,7 +171,7 @@ def classify(
                       if res['maxima_per_period'] else "aperiodic")
                    + (f"  flags: {', '.join(res['flags'])}" if res['flags'] else ""))
     if res["behavior"] == "failed":
-        from ..analysis.classify import Flag
+        from ..analysis.classify import Flag  # here: analysis loads the kernels (numba)
 
         bits = sum(int(Flag[n]) for n in res["flags"])
         fail(bits, float(res["t_final"]), int(res["steps_accepted"]), cfg.settings.max_steps)

@@ -84,7 +84,7 @@ class Spectrum:
 
 def exact_W(wave: str, x, decay: float | None = None) -> np.ndarray:
     """The wave form the spectrum approximates, evaluated directly (scipy.special.j0)."""
-    from scipy.special import j0
+    from scipy.special import j0  # here: scipy.special loads in ~0.2 s, needed only for checks
 
     x = np.asarray(x, dtype=np.float64)
     if wave == "sin":

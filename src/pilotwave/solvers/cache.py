@@ -9,9 +9,13 @@ files only; numba's own order and places otherwise): the same directories as num
 user-provided (``NUMBA_CACHE_DIR``), in-tree (``__pycache__`` beside the source, when it is
 writable) and user-wide (``~/.cache/numba``, used when the package directory is not writable,
 e.g. a read-only install) locators, with a stamp that adds a hash of every source of
-``numerics``, ``solvers`` and ``model`` (``sources_digest``). A changed source makes every kernel's index
-stale, wherever it lives, and numba recompiles; identical sources (a reinstall of the same
-version, which rewrites the files with new times) keep the cache.
+``numerics``, ``solvers`` and ``model`` (``sources_digest``). A changed source makes every
+kernel's index stale, wherever it lives, and numba recompiles; identical sources (a reinstall
+of the same version, which rewrites the files with new times) keep the cache.
+
+When: ``install`` only registers the locators, at import (numba fixes a function's locator when
+its decorator runs, so this must precede the first ``cache=True`` decorator); it reads and
+deletes nothing. The sources are hashed when a kernel is first looked up in the cache.
 
 This uses numba's internal ``numba.core.caching`` classes; with a numba that lacks them,
 ``install`` does nothing and numba's own stamps apply (kernels are then only refreshed when
@@ -22,6 +26,8 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import sys
+import time
 from pathlib import Path
 
 PACKAGES = ("numerics", "solvers", "model")
@@ -100,8 +106,6 @@ class _CompileNotice:
 
     def on_start(self, ev) -> None:
         if self.depth == 0:
-            import time
-
             py = getattr(ev.data.get("dispatcher"), "py_func", None)
             self.name = getattr(py, "__qualname__", "") if getattr(
                 py, "__module__", "").startswith("pilotwave") else ""
@@ -114,14 +118,10 @@ class _CompileNotice:
     def on_end(self, ev) -> None:
         self.depth -= 1
         if self.depth == 0 and self.name:
-            import time
-
             self.write(f"pilotwave: compiled {self.name} in {time.perf_counter() - self.t0:.0f} s")
 
     @staticmethod
     def write(line: str) -> None:
-        import sys
-
         sys.stderr.write(line + "\n")
         sys.stderr.flush()
 

@@ -1,4 +1,5 @@
-"""Solver settings: tolerance presets and the step-size cap.
+"""The step-size cap that the tolerance presets switch on (the presets and ``SolverSettings``
+themselves are defined in ``config``, with every other setting).
 
 See docs/architecture.md, "The integrator".
 
@@ -34,59 +35,14 @@ trajectory rests: over t = 2000 on moving trajectories (custom x0 = 0.3, X0 = 1 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
-
 import numpy as np
 
-from ..errors import ParameterError, check_range
+# the presets and SolverSettings live in config (one place for every setting); named here too
+from ..config import DEFAULT_MAX_STEPS, PRESETS, SolverSettings, resolve_settings  # noqa: F401
 
-PRESETS: dict[str, tuple[float, float, bool]] = {
-    # name: (rtol, atol, cap the step from the linearisation?)
-    "paper": (1e-3, 1e-6, False),
-    "default": (1e-6, 1e-9, True),
-    "reference": (1e-10, 1e-12, True),
-}
 # h * rho <= 1: the linear dynamics are integrated with a local error ~ (h rho)^6 / 720 per step;
 # the measured departure rates are in the module docstring (tests/test_solvers.py checks them).
 CAP_FACTOR = 1.0
-DEFAULT_MAX_STEPS = 50_000_000
-
-
-@dataclass(frozen=True)
-class SolverSettings:
-    """Resolved integrator settings. ``max_step`` None means: the preset's rule."""
-
-    preset: str = "default"
-    rtol: float = 1e-6
-    atol: float = 1e-9
-    linear_step_cap: bool = True
-    max_step: float | None = None
-    max_steps: int = DEFAULT_MAX_STEPS
-
-    def as_attrs(self) -> dict[str, object]:
-        d = asdict(self)
-        d["max_step"] = "auto" if self.max_step is None else self.max_step
-        d["linear_step_cap"] = int(self.linear_step_cap)
-        d["method"] = "Dormand-Prince 5(4), FSAL, dense output, Kahan-compensated update"
-        return {f"solver_{k}": v for k, v in d.items()}
-
-
-def resolve_settings(preset: str = "default", rtol: float | None = None, atol: float | None = None,
-                     max_step: float | None = None) -> SolverSettings:
-    """The settings of ``preset``, with ``rtol``/``atol``/``max_step`` overriding it."""
-    if isinstance(preset, SolverSettings):
-        return preset
-    if preset not in PRESETS:
-        raise ParameterError("preset", preset, f"must be one of {', '.join(PRESETS)}")
-    p_rtol, p_atol, cap = PRESETS[preset]
-    rtol = p_rtol if rtol is None else check_range("rtol", rtol, gt=0.0, le=0.1)
-    atol = p_atol if atol is None else check_range("atol", atol, gt=0.0)
-    if rtol < 1e-14:
-        raise ParameterError("rtol", rtol, "must be >= 1e-14 (below that round-off dominates)")
-    if max_step is not None:
-        max_step = check_range("max_step", max_step, gt=0.0)
-    return SolverSettings(preset=preset, rtol=rtol, atol=atol, linear_step_cap=cap,
-                          max_step=max_step)
 
 
 def spectral_radius(model, params, states) -> float:
