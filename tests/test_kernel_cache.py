@@ -27,7 +27,7 @@ import json
 from pilotwave.numerics import explog
 from pilotwave.solvers import cache
 from pilotwave.model import FULL
-from pilotwave.solvers.dopri5 import stabilise_cache_identity
+from pilotwave.solvers.cache import stabilise_cache_identity
 explog.log(2.0)
 stabilise_cache_identity(FULL.rhs)
 s = explog.log.stats

@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 
 from ..model import Model
-from ..solvers.dopri5 import stabilise_cache_identity
+from ..solvers.cache import stabilise_cache_identity
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1

@@ -16,7 +16,8 @@ import math
 import numba
 import numpy as np
 
-from .dopri5 import dim_token, integrate_batch_kernel, integrate_kernel, stabilise_cache_identity
+from .cache import stabilise_cache_identity
+from .dopri5 import dim_token, integrate_batch_kernel, integrate_kernel
 from .lanes import BLOCK_PER_LANE, LANES, integrate_lanes_kernel, lane_kind, lane_token, model_token
 from .options import KernelOptions
 

@@ -17,15 +17,19 @@ When: ``install`` only registers the locators, at import (numba fixes a function
 its decorator runs, so this must precede the first ``cache=True`` decorator); it reads and
 deletes nothing. The sources are hashed when a kernel is first looked up in the cache.
 
-This uses numba's internal ``numba.core.caching`` classes; with a numba that lacks them,
-``install`` does nothing and numba's own stamps apply (kernels are then only refreshed when
-their own file changes: delete ``__pycache__`` after editing an inlined file).
+This module is the adapter for numba's caching internals (checked on numba 0.68.1): the
+``numba.core.caching`` locator classes (with a numba that lacks them, ``install`` does nothing
+and numba's own stamps apply: kernels are then only refreshed when their own file changes,
+delete ``__pycache__`` after editing an inlined file), and a dispatcher's ``_set_uuid``
+(``stabilise_cache_identity``: the kernels take ``rhs``/``jvp`` as arguments, and numba keys
+their cache entries on those functions' identities, random per process unless set).
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 import sys
 import time
 from pathlib import Path
@@ -141,3 +145,37 @@ def announce_compilation() -> None:
     listener = type("CompileNotice", (_CompileNotice, event.Listener), {})()
     event.register("numba:compile", listener)
     _notice.append(listener)
+
+
+def stabilise_cache_identity(fn):
+    """Give the jitted function ``fn`` a deterministic numba identity, so that kernels compiled
+    for it are found in numba's on-disk cache by later processes (numba keys a kernel's cache entry on the identity of every function it takes; by default a
+    random one per process).
+
+    Left alone (the kernel still works, it is only recompiled per process): functions that
+    already have an identity, closures and local functions (two of them can share a name),
+    functions without a source file, and any numba version without this internal hook.
+    """
+    try:
+        if getattr(fn, "_MemoMixin__uuid", "") is not None:
+            return
+        py = fn.py_func
+        if py.__closure__ is not None or "<locals>" in py.__qualname__:
+            return
+        path = inspect.getsourcefile(py)
+        if path is None:
+            return
+        code = py.__code__
+        digest = hashlib.sha256(code.co_code + repr(code.co_consts).encode()
+                                + repr(code.co_names).encode()).hexdigest()[:20]
+        fn._set_uuid(f"pilotwave-stable:{py.__module__}.{py.__qualname__}:"
+                     f"{_file_digest(path)}:{digest}")
+    except Exception:  # pragma: no cover - a numba without the hook: recompile per process
+        return
+
+
+@functools.lru_cache(maxsize=None)
+def _file_digest(path: str) -> str:
+    """SHA-256 (20 hex digits) of a source file's contents (read once per process)."""
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:20]

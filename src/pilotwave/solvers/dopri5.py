@@ -41,21 +41,18 @@ skipped when a bound proves the slope polynomial has no root in the step. Arithm
 
 Caching. Numba's on-disk cache only watches the source file of the cached function (not
 ``features``, ``sincos``, ``explog`` or ``layout``'s constants, which are compiled in):
-``solvers.cache`` stamps every cached kernel with a hash of all sources of ``solvers`` and
-``model``. Numba keys a compiled function by its argument types, and the type of a jitted
+``solvers.cache`` stamps every cached kernel with a hash of all sources of ``numerics``,
+``solvers`` and ``model``. Numba keys a compiled function by its argument types, and the type of a jitted
 function passed as an argument (``rhs``, ``jvp``) contains a per-process random identity, so
 without help every new process recompiles the kernel (~10-20 s) and the cache grows by one
 entry per process. ``integrate`` and ``batch.integrate_batch`` first give ``rhs`` and ``jvp`` a
-deterministic identity (``stabilise_cache_identity``: module, name, a hash of the source file's
+deterministic identity (``cache.stabilise_cache_identity``: module, name, a hash of the source file's
 contents and of the bytecode; not the file's time, so that reinstalling the same sources, which
 rewrites the files, keeps every compiled kernel), after which the cache hits.
 """
 
 from __future__ import annotations
 
-import functools
-import hashlib
-import inspect
 import math
 
 import numba as nb
@@ -63,6 +60,7 @@ import numpy as np
 
 from . import features as F
 from . import layout as L
+from .cache import stabilise_cache_identity
 from ..numerics.borrow import borrowed
 from ..numerics.explog import exp, log
 from ..numerics.jit import inlined
@@ -490,36 +488,3 @@ def integrate(rhs, jvp, y, p, h_max, opts, samples, feats, ring):
     opts = opts._replace(exit_tol=0.0)
     return integrate_kernel(rhs, jvp, y, p, float(h_max), opts, samples, feats[None], ring[None],
                             0, np.inf, dim_token(y.shape[0]))
-
-
-def stabilise_cache_identity(fn):
-    """Give the jitted function ``fn`` a deterministic numba identity, so that kernels compiled
-    for it are found in numba's on-disk cache by later processes (see the module docstring).
-
-    Left alone (the kernel still works, it is only recompiled per process): functions that
-    already have an identity, closures and local functions (two of them can share a name),
-    functions without a source file, and any numba version without this internal hook.
-    """
-    try:
-        if getattr(fn, "_MemoMixin__uuid", "") is not None:
-            return
-        py = fn.py_func
-        if py.__closure__ is not None or "<locals>" in py.__qualname__:
-            return
-        path = inspect.getsourcefile(py)
-        if path is None:
-            return
-        code = py.__code__
-        digest = hashlib.sha256(code.co_code + repr(code.co_consts).encode()
-                                + repr(code.co_names).encode()).hexdigest()[:20]
-        fn._set_uuid(f"pilotwave-stable:{py.__module__}.{py.__qualname__}:"
-                     f"{_file_digest(path)}:{digest}")
-    except Exception:  # pragma: no cover - a numba without the hook: recompile per process
-        return
-
-
-@functools.lru_cache(maxsize=None)
-def _file_digest(path: str) -> str:
-    """SHA-256 (20 hex digits) of a source file's contents (read once per process)."""
-    with open(path, "rb") as f:
-        return hashlib.sha256(f.read()).hexdigest()[:20]
