@@ -214,6 +214,19 @@ def as_ic(ic: str | InitialCondition | None, x0: float | None = None, X0: float 
     return InitialCondition(kind=ic or "stationary", x0=x0, X0=X0, perturbation=perturbation)
 
 
+def refuse_beside_config(config: object, given: dict[str, object],
+                         defaults: dict[str, object]) -> RunConfig:
+    """``config`` checked to be a ``RunConfig`` given instead of the run keywords ``given``
+    (name -> value), each of which must be left at its default (``defaults``): which of the
+    two would win is not obvious, so neither is guessed."""
+    if not isinstance(config, RunConfig):
+        raise ParameterError("config", config, "must be a pilotwave.config.RunConfig")
+    for k, v in given.items():
+        if not (v is defaults[k] or v == defaults[k]):
+            raise ParameterError(k, v, "cannot be given with config= (set it in the RunConfig)")
+    return config
+
+
 def point_ic(config: RunConfig, x0: float | None, X0: float | None) -> InitialCondition:
     """The rule of one point of a batch or sweep (``x0``/``X0`` swept or fixed, or None)."""
     if config.ic == "custom":
@@ -226,4 +239,5 @@ def point_ic(config: RunConfig, x0: float | None, X0: float | None) -> InitialCo
 
 __all__ = ["DT_OUT", "IC_KINDS", "MIN_WINDOW_SAMPLES", "N_MAXIMA_STORED", "PRESET",
            "PRESETS", "RING", "RunConfig", "SolverSettings", "T_END", "Thresholds", "WINDOW",
-           "as_ic", "check_times", "point_ic", "resolve_settings", "return_tolerance"]
+           "as_ic", "check_times", "point_ic", "refuse_beside_config", "resolve_settings",
+           "return_tolerance"]

@@ -17,7 +17,8 @@ import numba
 import numpy as np
 
 from . import __version__
-from .config import DT_OUT, RING, T_END, WINDOW, as_ic, check_times
+from .config import (DT_OUT, RING, T_END, WINDOW, RunConfig, as_ic, check_times, point_ic,
+                     refuse_beside_config)
 from .errors import ParameterError
 from .model import InitialCondition, Model, Params, get_model
 from .solvers import layout as L
@@ -90,7 +91,8 @@ def run_attrs(model: Model, params: Params | None, ic: InitialCondition, setting
     return attrs
 
 
-def simulate(params: Params, ic: str | InitialCondition = "stationary", *, model: str | Model = "full",
+def simulate(params: Params, ic: str | InitialCondition = "stationary", *,
+             config: RunConfig | None = None, model: str | Model = "full",
              t_end: float = DEFAULT_T_END, dt_out: float = DEFAULT_DT_OUT, preset: str = "default",
              rtol: float | None = None, atol: float | None = None, max_step: float | None = None,
              window: float = DEFAULT_WINDOW, lyapunov: bool = False,
@@ -99,14 +101,34 @@ def simulate(params: Params, ic: str | InitialCondition = "stationary", *, model
 
     Returns an xarray Dataset with coordinate ``time`` (0, dt_out, ... <= t_end) and one
     variable per state component (``x, X, Y, Z`` or ``x, v``); attributes hold parameters,
-    initial condition, solver settings and step counts.
+    initial condition, solver settings and step counts. ``config``: as for ``trajectory``.
     """
-    return trajectory(params, ic, model=model, t_end=t_end, dt_out=dt_out, preset=preset,
+    return trajectory(params, ic, config=config, model=model, t_end=t_end, dt_out=dt_out, preset=preset,
                       rtol=rtol, atol=atol, max_step=max_step, window=window,
                       lyapunov=lyapunov, ring_size=ring_size).to_dataset()
 
 
+# the keywords a RunConfig replaces, with their defaults
+_RUN_KEYWORDS = {"model": "full", "t_end": DEFAULT_T_END, "dt_out": DEFAULT_DT_OUT,
+                 "preset": "default", "rtol": None, "atol": None, "max_step": None,
+                 "window": DEFAULT_WINDOW, "lyapunov": False}
+
+
+def _from_config(config: RunConfig, ic, given: dict[str, object]):
+    """(model, initial condition, settings, t_end, dt_out, window, lyapunov) of ``config``;
+    refuses keywords given beside it (which of the two would win is not obvious)."""
+    refuse_beside_config(config, given, _RUN_KEYWORDS)
+    if isinstance(ic, str):
+        if ic != "stationary":
+            raise ParameterError("ic", ic, "cannot be a rule name with config= (the RunConfig "
+                                 "holds the rule; pass an InitialCondition for x0/X0)")
+        ic = point_ic(config, None, None)
+    return (get_model(config.model), ic, config.settings, config.t_end, config.dt_out,
+            config.window, config.lyapunov)
+
+
 def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
+               config: RunConfig | None = None,
                model: str | Model = "full", t_end: float = DEFAULT_T_END,
                dt_out: float | None = DEFAULT_DT_OUT, preset: str | SolverSettings = "default",
                rtol: float | None = None, atol: float | None = None,
@@ -117,12 +139,23 @@ def trajectory(params: Params, ic: str | InitialCondition = "stationary", *,
 
     ``dt_out=None`` keeps no samples (features only). ``y0`` overrides the initial state.
     ``max_steps``: the step budget; a budget that cannot reach ``t_end`` is refused up front.
+
+    ``config``: a ``RunConfig`` (what ``classify_point`` and sweeps take) instead of the
+    keywords model, t_end, dt_out, preset/rtol/atol/max_step, window and lyapunov (giving one
+    of them too is refused); the initial condition is then the config's rule
+    (``config.point_ic``), or ``ic`` when it is an ``InitialCondition``.
     """
-    model = get_model(model)
     if not isinstance(params, Params):
         raise ParameterError("params", params, "must be a pilotwave.model.Params")
+    if config is not None:
+        given = dict(model=model, t_end=t_end, dt_out=dt_out, preset=preset, rtol=rtol, atol=atol,
+                     max_step=max_step, window=window, lyapunov=lyapunov)
+        model, ic, settings, t_end, dt_out, window, lyapunov = _from_config(config, ic, given)
+    else:
+        model = get_model(model)
+        settings = resolve_settings(preset, rtol, atol, max_step)
     ic = as_ic(ic)
-    settings = with_budget(resolve_settings(preset, rtol, atol, max_step), max_steps)
+    settings = with_budget(settings, max_steps)
     t_end, dt, t_w = check_times(t_end, dt_out, window)
     if isinstance(ring_size, bool) or not isinstance(ring_size, (int, np.integer)) or ring_size < 0:
         raise ParameterError("ring_size", ring_size, "must be an integer >= 0")

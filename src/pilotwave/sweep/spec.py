@@ -16,7 +16,7 @@ import json
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -24,7 +24,7 @@ from ..errors import NOT_NUMBERS, ParameterError, check_finite
 from ..model import Params, get_model
 from ..model.disorder import check_seed
 from ..config import DT_OUT as DEFAULT_DT_OUT, T_END as DEFAULT_T_END, WINDOW as DEFAULT_WINDOW
-from ..config import RunConfig, Thresholds, point_ic
+from ..config import RunConfig, Thresholds, point_ic, refuse_beside_config
 from ..points import SWEEPABLE, prepare
 from ..budget import check_step_budget, with_budget
 from ..solvers.presets import SolverSettings, resolve_settings
@@ -268,24 +268,8 @@ def x0_rule(spec: SweepSpec) -> str:
     return "pi/B"
 
 
-def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float | None = None,
-              r: float | None = None, A: float | None = None, B: float | None = None,
-              x0: float | None = None, X0: float | None = None, model: str = "full",
-              ic: str = "stationary", perturbation: float = 0.0, t_end: float = DEFAULT_T_END,
-              window: float = DEFAULT_WINDOW, dt_out: float = DEFAULT_DT_OUT,
-              preset: str = "default", rtol: float | None = None, atol: float | None = None,
-              lyapunov: bool = False, thresholds: Thresholds | None = None,
-              early_exit: bool = False, max_step: float | None = None,
-              max_steps: int | None = None) -> SweepSpec:
-    """Build and fully validate a sweep specification.
-
-    ``vary``: a list of ``--vary`` strings (``"A=0:2:201"``, ``"B=1,2,3"``) or ``Axis`` objects,
-    or a mapping name -> ``"START:STOP:N"`` | ``"v1,v2"`` | ``(start, stop, n)`` | list/array of
-    values. The other keywords are the fixed values (sigma, r, A, B required unless swept; x0, X0
-    only with ``ic="custom"``, which needs X0 fixed or swept; x0 defaults to pi/B per point) and
-    the run settings (``preset``, overridden by ``rtol``/``atol``/``max_step``; ``early_exit`` stops settled
-    periodic orbits, see ``RunConfig``).
-    """
+def _axes_of(vary) -> list[Axis]:
+    """The swept axes of ``make_spec``'s ``vary`` (at least one, at most MAX_AXES, each once)."""
     if isinstance(vary, (str, Axis)):
         vary = [vary]
     if isinstance(vary, Mapping):
@@ -303,8 +287,12 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
         if a.name in seen:
             raise ParameterError("--vary", a.name, f"{a.name} is swept more than once")
         seen.add(a.name)
+    return axes
 
-    given = {"sigma": sigma, "r": r, "A": A, "B": B, "x0": x0, "X0": X0}
+
+def _fixed_values(seen: set[str], given: dict[str, float | None], ic: str) -> dict[str, float]:
+    """The fixed values of ``make_spec`` (sigma, r, A, B required unless swept; x0/X0 only with
+    the custom initial condition, which needs X0 fixed or swept)."""
     fixed: dict[str, float] = {}
     for name, value in given.items():
         if value is None:
@@ -321,15 +309,62 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
         raise ParameterError("ic", ic, f"{uses_ic[0]} can only be set or swept with --ic custom")
     if ic == "custom" and "X0" not in seen and "X0" not in fixed:
         raise ParameterError("X0", None, "is required with --ic custom: give --X0 VALUE or --vary X0=...")
+    return fixed
 
-    settings = with_budget(resolve_settings(preset, rtol, atol, max_step), max_steps)
+
+# make_spec's run keywords and their defaults (what a RunConfig given instead replaces)
+_RUN_DEFAULTS = dict(model="full", ic="stationary", perturbation=0.0, t_end=DEFAULT_T_END,
+                     window=DEFAULT_WINDOW, dt_out=DEFAULT_DT_OUT, preset="default", rtol=None,
+                     atol=None, lyapunov=False, thresholds=None, early_exit=False, max_step=None,
+                     max_steps=None)
+
+
+def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float | None = None,
+              r: float | None = None, A: float | None = None, B: float | None = None,
+              x0: float | None = None, X0: float | None = None, model: str = "full",
+              ic: str = "stationary", perturbation: float = 0.0, t_end: float = DEFAULT_T_END,
+              window: float = DEFAULT_WINDOW, dt_out: float = DEFAULT_DT_OUT,
+              preset: str = "default", rtol: float | None = None, atol: float | None = None,
+              lyapunov: bool = False, thresholds: Thresholds | None = None,
+              early_exit: bool = False, max_step: float | None = None,
+              max_steps: int | None = None, config: RunConfig | None = None) -> SweepSpec:
+    """Build and fully validate a sweep specification.
+
+    ``vary``: a list of ``--vary`` strings (``"A=0:2:201"``, ``"B=1,2,3"``) or ``Axis`` objects,
+    or a mapping name -> ``"START:STOP:N"`` | ``"v1,v2"`` | ``(start, stop, n)`` | list/array of
+    values. The other keywords are the fixed values (sigma, r, A, B required unless swept; x0, X0
+    only with ``ic="custom"``, which needs X0 fixed or swept; x0 defaults to pi/B per point) and
+    the run settings (``preset``, overridden by ``rtol``/``atol``/``max_step``; ``early_exit`` stops settled
+    periodic orbits, see ``RunConfig``). ``config``: a ``RunConfig`` instead of those run
+    keywords (model, ic, perturbation, t_end, window, dt_out, preset/rtol/atol/max_step/max_steps,
+    lyapunov, thresholds, early_exit; giving one of them too is refused).
+    """
+    if config is not None:
+        run_keywords = dict(model=model, ic=ic, perturbation=perturbation, t_end=t_end,
+                            window=window, dt_out=dt_out, preset=preset, rtol=rtol, atol=atol,
+                            lyapunov=lyapunov, thresholds=thresholds, early_exit=early_exit,
+                            max_step=max_step, max_steps=max_steps)
+        refuse_beside_config(config, run_keywords, _RUN_DEFAULTS)
+        ic = config.ic
+    axes = _axes_of(vary)
+    seen = {a.name for a in axes}
+    fixed = _fixed_values(seen, {"sigma": sigma, "r": r, "A": A, "B": B, "x0": x0, "X0": X0},
+                          ic)
     # floats throughout, so that the canonical JSON does not depend on 300 vs 300.0
-    config = RunConfig(model=model, ic=ic, perturbation=check_finite("perturbation", perturbation),
-                       t_end=check_finite("t_end", t_end), window=check_finite("window", window),
-                       dt_out=check_finite("dt_out", dt_out), settings=settings,
-                       lyapunov=lyapunov,
-                       thresholds=Thresholds() if thresholds is None else thresholds,
-                       early_exit=early_exit)
+    if config is None:
+        settings = with_budget(resolve_settings(preset, rtol, atol, max_step), max_steps)
+        config = RunConfig(model=model, ic=ic,
+                           perturbation=check_finite("perturbation", perturbation),
+                           t_end=check_finite("t_end", t_end), window=check_finite("window", window),
+                           dt_out=check_finite("dt_out", dt_out), settings=settings,
+                           lyapunov=lyapunov,
+                           thresholds=Thresholds() if thresholds is None else thresholds,
+                           early_exit=early_exit)
+    else:
+        config = replace(config, perturbation=check_finite("perturbation", config.perturbation),
+                         t_end=check_finite("t_end", config.t_end),
+                         window=check_finite("window", config.window),
+                         dt_out=check_finite("dt_out", config.dt_out))
     spec = SweepSpec(axes=tuple(axes), fixed=dict(sorted(fixed.items())), config=config)
     check_points(spec)
     return spec
