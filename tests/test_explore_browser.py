@@ -59,6 +59,17 @@ def same_pilotwave_env() -> dict[str, str]:
     return env
 
 
+def with_server_log(server: "Server", exc: BaseException) -> AssertionError:
+    """Stop the server after a failed check; the failure, with the server's stderr (compile
+    notices, tracebacks) and the time, so that a failure in CI says what the server did."""
+    try:
+        rc, out, err = server.stop()
+    except Exception as stop_exc:  # noqa: BLE001 - report the original failure anyway
+        rc, err = None, f"(server did not stop: {stop_exc!r})"
+    return AssertionError(f"{type(exc).__name__}: {exc}\n--- server exit {rc}, stderr "
+                          f"(last 4000 characters), {time.strftime('%H:%M:%S')} ---\n{err[-4000:]}")
+
+
 class Server:
     def __init__(self, *args: str) -> None:
         env = same_pilotwave_env()
@@ -105,7 +116,8 @@ def text(page, css: str) -> str:
 
 
 def wait_text(page, css: str, pattern: str, timeout_s: float) -> str:
-    """Wait until the element's text matches ``pattern``; return the text."""
+    """Wait until the element's text matches ``pattern``; return the text. A map status that
+    says "failed" ends the wait at once (with the page's message)."""
     deadline = time.monotonic() + timeout_s
     last = ""
     while time.monotonic() < deadline:
@@ -114,6 +126,8 @@ def wait_text(page, css: str, pattern: str, timeout_s: float) -> str:
             last = loc.first.inner_text()
             if re.search(pattern, last):
                 return last
+            if css == ".pw-status" and "failed" in last:
+                raise AssertionError(f"the map failed: {last!r}")
         page.wait_for_timeout(200)
     raise AssertionError(f"{css}: {pattern!r} not seen in {timeout_s} s; last text {last!r}")
 
@@ -225,8 +239,9 @@ def test_live_map_click_and_recompute(browser, tmp_path):
         assert shot.stat().st_size > 10_000
         if os.environ.get(SCREENSHOT_ENV):
             shutil.copy(shot, os.environ[SCREENSHOT_ENV])
-    finally:
-        rc, out, err = server.stop()
+    except BaseException as exc:
+        raise with_server_log(server, exc) from exc
+    rc, out, err = server.stop()
     assert rc == 0, err
     assert "stopped" in out and "Traceback" not in err
 
@@ -257,8 +272,9 @@ def test_store_shows_its_classes(browser, tmp_path):
         click_cell(page, float(ds.B.values[2]), float(ds.A.values[1]))
         wait_text(page, ".pw-orbit", r"sigma = 8", STEP_S)
         assert text(page, ".pw-class") == Behavior(int(stored[1, 2])).name
-    finally:
-        rc, out, err = server.stop()
+    except BaseException as exc:
+        raise with_server_log(server, exc) from exc
+    rc, out, err = server.stop()
     assert rc == 0, err
 
 
@@ -292,7 +308,8 @@ def test_other_models_map_and_click(browser, model, query):
         assert text(page, ".pw-map-class") == expected
         assert float(text(page, ".pw-period")) == pytest.approx(res["period"], rel=1e-3)
         assert f"--model {model}" in text(page, ".pw-commands")
-    finally:
-        rc, out, err = server.stop()
+    except BaseException as exc:
+        raise with_server_log(server, exc) from exc
+    rc, out, err = server.stop()
     assert rc == 0, err
     assert "Traceback" not in err
