@@ -53,8 +53,8 @@ class ExploreView:
         self._build()
         if self.stored is not None:
             self._show_store()
-        else:
-            self.request_map()
+        else:   # once the page is served: the map's first snapshot then has a session to go to
+            pn.state.onload(self.request_map)
 
     # -- building ------------------------------------------------------------------------
     def _build(self) -> None:
@@ -211,10 +211,10 @@ class ExploreView:
                 "xc": snap.spec.axes[0].values, "yc": snap.spec.axes[1].values,
                 "status": status_text(snap), "raw_behavior": snap.values["behavior"].copy()}
         with self._pending_lock:
-            first = self._pending is None
             self._pending = data
-        if first:
-            self.doc.add_next_tick_callback(self._draw_pending)
+        # a callback per snapshot (each draws the latest one, or nothing if it is drawn), so
+        # that no snapshot waits on an earlier callback that was never run
+        self.doc.add_next_tick_callback(self._draw_pending)
 
     def _draw_pending(self) -> None:
         with self._pending_lock:
