@@ -12,7 +12,9 @@ that the presets switch on (``max_step_for``) is the integrator's, in ``solvers.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import asdict, dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -214,15 +216,17 @@ def as_ic(ic: str | InitialCondition | None, x0: float | None = None, X0: float 
     return InitialCondition(kind=ic or "stationary", x0=x0, X0=X0, perturbation=perturbation)
 
 
-def refuse_beside_config(config: object, given: dict[str, object],
-                         defaults: dict[str, object]) -> RunConfig:
-    """``config`` checked to be a ``RunConfig`` given instead of the run keywords ``given``
-    (name -> value), each of which must be left at its default (``defaults``): which of the
-    two would win is not obvious, so neither is guessed."""
+def refuse_beside_config(config: object, function: Callable[..., object],
+                         given: dict[str, object]) -> RunConfig:
+    """``config`` checked to be a ``RunConfig`` given to ``function`` instead of its run
+    keywords ``given`` (name -> value), each of which must be left at its default in
+    ``function``'s signature: which of the two would win is not obvious, so neither is guessed."""
     if not isinstance(config, RunConfig):
         raise ParameterError("config", config, "must be a pilotwave.config.RunConfig")
+    defaults = inspect.signature(function).parameters
     for k, v in given.items():
-        if not (v is defaults[k] or v == defaults[k]):
+        default = defaults[k].default
+        if not (v is default or v == default):
             raise ParameterError(k, v, "cannot be given with config= (set it in the RunConfig)")
     return config
 

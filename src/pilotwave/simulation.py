@@ -103,21 +103,15 @@ def simulate(params: Params, ic: str | InitialCondition = "stationary", *,
     variable per state component (``x, X, Y, Z`` or ``x, v``); attributes hold parameters,
     initial condition, solver settings and step counts. ``config``: as for ``trajectory``.
     """
-    return trajectory(params, ic, config=config, model=model, t_end=t_end, dt_out=dt_out, preset=preset,
-                      rtol=rtol, atol=atol, max_step=max_step, window=window,
+    return trajectory(params, ic, config=config, model=model, t_end=t_end, dt_out=dt_out,
+                      preset=preset, rtol=rtol, atol=atol, max_step=max_step, window=window,
                       lyapunov=lyapunov, ring_size=ring_size).to_dataset()
-
-
-# the keywords a RunConfig replaces, with their defaults
-_RUN_KEYWORDS = {"model": "full", "t_end": DEFAULT_T_END, "dt_out": DEFAULT_DT_OUT,
-                 "preset": "default", "rtol": None, "atol": None, "max_step": None,
-                 "window": DEFAULT_WINDOW, "lyapunov": False}
 
 
 def _from_config(config: RunConfig, ic, given: dict[str, object]):
     """(model, initial condition, settings, t_end, dt_out, window, lyapunov) of ``config``;
     refuses keywords given beside it (which of the two would win is not obvious)."""
-    refuse_beside_config(config, given, _RUN_KEYWORDS)
+    refuse_beside_config(config, trajectory, given)
     if isinstance(ic, str):
         if ic != "stationary":
             raise ParameterError("ic", ic, "cannot be a rule name with config= (the RunConfig "

@@ -312,13 +312,6 @@ def _fixed_values(seen: set[str], given: dict[str, float | None], ic: str) -> di
     return fixed
 
 
-# make_spec's run keywords and their defaults (what a RunConfig given instead replaces)
-_RUN_DEFAULTS = dict(model="full", ic="stationary", perturbation=0.0, t_end=DEFAULT_T_END,
-                     window=DEFAULT_WINDOW, dt_out=DEFAULT_DT_OUT, preset="default", rtol=None,
-                     atol=None, lyapunov=False, thresholds=None, early_exit=False, max_step=None,
-                     max_steps=None)
-
-
 def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float | None = None,
               r: float | None = None, A: float | None = None, B: float | None = None,
               x0: float | None = None, X0: float | None = None, model: str = "full",
@@ -344,7 +337,7 @@ def make_spec(vary: Sequence[str | Axis] | Mapping[str, object], *, sigma: float
                             window=window, dt_out=dt_out, preset=preset, rtol=rtol, atol=atol,
                             lyapunov=lyapunov, thresholds=thresholds, early_exit=early_exit,
                             max_step=max_step, max_steps=max_steps)
-        refuse_beside_config(config, run_keywords, _RUN_DEFAULTS)
+        refuse_beside_config(config, make_spec, run_keywords)
         ic = config.ic
     axes = _axes_of(vary)
     seen = {a.name for a in axes}
