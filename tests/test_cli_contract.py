@@ -282,3 +282,21 @@ def test_configuration_objects_are_checked() -> None:
         classify_point({"sigma": 10, "r": 10, "A": 1, "B": 5})
     with pytest.raises(ParameterError, match="distinct"):
         make_spec(["B=1:1.0000000000000002:3"], sigma=10, r=10, A=1)
+
+
+def test_plot_draws_several_stores_side_by_side_and_refuses_mismatched_axes(tmp_path, capsys):
+    grid = ["--vary", "A=0.5:1.5:2", "--vary", "B=1:5:3", "--sigma", "10", "--r", "10",
+            "--t-end", "20", "--no-lyapunov", "--json"]
+    full, mm, other = tmp_path / "full.zarr", tmp_path / "mm.zarr", tmp_path / "sr.zarr"
+    assert cli(["sweep", *grid, "--store", full], capsys)[0] == 0
+    assert cli(["sweep", *grid, "--model", "multimode", "--wave", "sin", "--store", mm],
+               capsys)[0] == 0
+    png = tmp_path / "both.png"
+    rc, out, err = cli(["plot", full, mm, "--kind", "behaviour", "--kind", "velocity",
+                        "--out", png], capsys)
+    assert rc == 0 and out.strip() == str(png) and png.stat().st_size > 0, err
+    assert cli(["sweep", "--vary", "sigma=7:9:2", "--vary", "r=12:14:2", "--A", "1", "--B", "5",
+                "--t-end", "20", "--no-lyapunov", "--json", "--store", other], capsys)[0] == 0
+    refused(["plot", full, other, "--out", png], capsys, "same two swept parameters")
+    refused(["plot", full, mm, "--kind", "bifurcation", "--out", png], capsys, "behavior or velocity")
+    refused(["plot", full, mm, "--out", png, "--overlay", full], capsys, "one store")

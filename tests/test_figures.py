@@ -197,6 +197,23 @@ def test_fig4_potential_maxima_black_and_the_inset_hides_no_data(built):
                 assert np.allclose(c.get_colors()[:, :3], 0.0)
 
 
+def test_fig4_phase_portraits_are_large_and_beside_their_time_series(built):
+    """Each (X, Y, Z) portrait (with its labels) takes over a quarter of the width, sits
+    within 5 % of the width of its space-time panel (no blank gap) and inside the canvas."""
+    fig = built("fig4")
+    r = renderer(fig)
+    width = fig.bbox.width
+    flat = sorted((a for a in fig.axes if a.name != "3d" and a.get_gid() != "inset"
+                   and a.get_visible()), key=lambda a: -a.get_position().y0)
+    cubes = sorted((a for a in fig.axes if a.name == "3d"), key=lambda a: -a.get_position().y0)
+    assert len(flat) == len(cubes) == 4
+    for a, cube in zip(flat, cubes):
+        t = cube.get_tightbbox(r)
+        assert t.width / width > 0.25
+        assert 0.0 <= (t.x0 - a.get_window_extent(r).x1) / width < 0.05
+        assert t.x1 <= fig.bbox.x1 + 1 and t.x0 >= fig.bbox.x0 - 1
+
+
 def test_fig7_arrows_are_labelled_apart_and_point_at_the_curves(built):
     fig = built("fig7")
     ax = panel_axes(fig, "c")

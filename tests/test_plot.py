@@ -536,3 +536,84 @@ def test_schematic(tmp_path):
     assert np.isclose(-10.0 * (hp[1] - hp[0]) / (2 * eps), state[2], rtol=1e-6)
     check_png(plot.schematic((math.pi / 5, 0, 0, 0), dict(sigma=10, r=10, A=1, B=5)),
               tmp_path / "rest.png")
+
+
+# guides of the other models: eq. 5 with r_eff = kappa r, the model's own free walker
+
+
+def test_stability_curve_of_a_multimode_wave_uses_r_eff():
+    """W = J0(x) exp(-(x/delta)^2) has -W''(0) = 1/2 + 2/delta^2 (Taylor: J0 ~ 1 - x^2/4), so
+    its trough is stable for r (1/2 + 2/delta^2) < 1 + AB sigma/(sigma+1) (docs/multimode.md);
+    W = cos x (multimode, one mode) is eq. (3): the paper's hyperbola."""
+    delta = 4 * math.pi
+    A, B = np.linspace(0.1, 2.0, 5), np.linspace(0.25, 6.0, 6)
+    for model, kappa in [("multimode[wave=sin]", 1.0),
+                         (f"multimode[wave=bessel-gauss,modes=48,decay={delta!r}]",
+                          0.5 + 2 / delta ** 2)]:
+        ds = sweep(("A", "B"), (A, B), dict(sigma=10.0, r=10.0, model=model,
+                                            initial_condition="walker"))
+        fig = plot.behavior_map(ds)
+        (curve,) = lines(fig, "stability_curve")
+        b, a = curve.get_data()
+        assert np.allclose(a * b * 10.0 / 11.0, 10.0 * kappa - 1.0, rtol=2e-3), model
+        labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert any("r_c" in n for n in labels)
+    ds = sweep(("A", "B"), (A, B), dict(sigma=10.0, r=10.0, model="full+disorder[kind=phase,"
+                                        "strength=0.3,seed=7]", initial_condition="walker"))
+    assert not lines(plot.behavior_map(ds), "stability_curve")     # no lattice of troughs
+
+
+@pytest.mark.parametrize("model", ["lowmemory", "multimode[wave=bessel,modes=32]"])
+def test_free_walker_lines_and_normalised_speed_use_the_models_walker(model):
+    """On an X0 axis the free walker is the model's own: for the low-memory model the root of
+    v = (r/e) sin v (eq. 8 with v' = 0), for J0 its steady speed; |<X>|/u* divides by it."""
+    r = 10.0
+    ds = sweep(("x0", "X0"), (np.linspace(0, 6, 5), np.linspace(-4, 4, 9)),
+               dict(A=1.0, B=5.0, sigma=10.0, r=r, model=model, initial_condition="custom"))
+    walkers = lines(plot.behavior_map(ds), "free_walker")
+    u = sorted(ln.get_ydata()[0] for ln in walkers)
+    assert len(u) == 2 and u[0] == -u[1] and u[1] != pytest.approx(3.0, abs=1e-3)
+    if model == "lowmemory":
+        assert u[1] == pytest.approx(r / math.e * math.sin(u[1]), abs=1e-12)
+    else:
+        from pilotwave.model.multimode import model_from_spec, walker_speed
+
+        assert u[1] == pytest.approx(walker_speed(model_from_spec(model).spectrum, r), rel=1e-12)
+    fig = plot.velocity_map(ds, normalise=True)
+    assert "u^*" in fig.axes[1].get_ylabel()
+    (cs,) = [c for c in fig.axes[0].collections if c.get_gid() == "velocity"]
+    assert cs.levels.max() >= float(np.abs(ds.sample_mean_velocity_run).max()) / u[1]
+
+
+def test_side_by_side_maps_share_axes_legend_and_colour_scale(tmp_path):
+    """Two stores, behaviour and |<X>| rows: columns aligned across rows (one colour bar
+    below, not beside one row), one class legend naming every class drawn and the guide,
+    one colour scale for both |<X>| maps."""
+    from pilotwave.plot.compare import compare_figure
+
+    A, B = np.linspace(0.1, 2.0, 6), np.linspace(0.25, 6.0, 7)
+    a = sweep(("A", "B"), (A, B), dict(sigma=10.0, r=10.0, initial_condition="walker"), seed=1)
+    b = sweep(("A", "B"), (A, B), dict(sigma=10.0, r=10.0, initial_condition="walker",
+                                       model="multimode[wave=sin]"), seed=2)
+    b["sample_mean_velocity_run"] = b["sample_mean_velocity_run"] * 2.0
+    fig = compare_figure([a, b], ["behavior", "velocity"])
+    check_png(fig, tmp_path / "cmp.png")
+    maps_ = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    assert len(maps_) == 4
+    pos = [ax.get_position() for ax in maps_]          # row-major: (0,0) (0,1) (1,0) (1,1)
+    for j in (0, 1):
+        assert pos[j].x0 == pytest.approx(pos[2 + j].x0, abs=1e-3)
+        assert pos[j].width == pytest.approx(pos[2 + j].width, abs=1e-3)
+    (legend,) = fig.legends
+    names = {t.get_text() for t in legend.get_texts()}
+    drawn = set(np.unique(np.concatenate([a.behavior.values.ravel(), b.behavior.values.ravel()])))
+    from pilotwave.plot.style import BEHAVIOR_LABELS
+
+    assert {BEHAVIOR_LABELS[Behavior(int(c))] for c in drawn} <= names
+    assert any("r_c" in n for n in names)
+    levels = [c.levels for ax in maps_ for c in ax.collections if c.get_gid() == "velocity"]
+    assert len(levels) == 2 and np.array_equal(levels[0], levels[1])
+    assert levels[0].max() >= float(np.abs(b.sample_mean_velocity_run).max())
+    assert "W = \\cos x" in maps_[1].get_title() and "eq. (3)" in maps_[0].get_title()
+    with pytest.raises(ValueError, match="same two swept parameters"):
+        compare_figure([a, sweep(("sigma", "r"), (SIGMA, R), SIGMA_R)])

@@ -17,24 +17,32 @@ SPELLINGS = {"behaviour": "behavior"}   # both spellings of the help's own word
 
 @app.command()
 def plot(
-    store: Annotated[Path, typer.Argument(help="a sweep store (.zarr) written by `pilotwave sweep`")],
+    stores: Annotated[list[Path], typer.Argument(metavar="STORE", help="a sweep store (.zarr) written by `pilotwave sweep`; several: their maps side by side (same two swept parameters)")],
     out: Annotated[Path, typer.Option("--out", help="figure file (.png, .pdf or .svg)")],
-    kind: Annotated[str, typer.Option("--kind", help="behavior (or behaviour) | velocity | bifurcation")] = "behavior",
-    normalise: Annotated[bool, typer.Option("--normalise", help="divide |<X>| by sqrt(r-1)")] = False,
+    kind: Annotated[Optional[list[str]], typer.Option("--kind", metavar="<str>", help="behavior (or behaviour) | velocity | bifurcation; repeatable with several stores: one row per kind (behavior, velocity)")] = None,
+    normalise: Annotated[bool, typer.Option("--normalise", help="divide |<X>| by the free walking speed (sqrt(r-1) for eq. 3, the model's own walker otherwise)")] = False,
     overlay: Annotated[Optional[list[Path]], typer.Option("--overlay", help="draw the two-parameter curves of a branch store (`pilotwave continue`) on the map (repeatable)")] = None,
 ) -> None:
-    """Draw a behaviour map, an |<X>| map or a bifurcation diagram of a sweep store."""
+    """Draw a behaviour map, an |<X>| map or a bifurcation diagram of a sweep store; with
+    several stores, their maps side by side (one row per --kind)."""
     # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
     # (numpy/xarray/matplotlib)
     from ..plot import map_figure, save
     from ..sweep.access import open_sweep_store  # inside: xarray and zarr are slow to import
 
-    kind = SPELLINGS.get(kind, kind)
-    if kind not in KINDS:
-        raise ParameterError("kind", kind, f"must be one of {', '.join(KINDS)}")
+    kinds = [SPELLINGS.get(k, k) for k in (kind or ["behavior"])]
+    for k in kinds:
+        if k not in KINDS:
+            raise ParameterError("kind", k, f"must be one of {', '.join(KINDS)}")
     check_figure_path("out", out)
-    ds = open_sweep_store(store)
-    warn_unfinished(store, ds)
+    datasets = []
+    for store in stores:
+        datasets.append(open_sweep_store(store))
+        warn_unfinished(store, datasets[-1])
+    if len(stores) > 1 or len(kinds) > 1:
+        _plot_side_by_side(stores, datasets, kinds, out, normalise, overlay)
+        return
+    ds, store, kind = datasets[0], stores[0], kinds[0]
     try:
         fig = map_figure(ds, kind=kind, **({"normalise": True} if normalise else {}))
     except ValueError as exc:
@@ -44,6 +52,23 @@ def plot(
 
         for path in overlay:
             overlay_branches(fig.axes[0], path, *map_axes(ds))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save(fig, out)
+    typer.echo(str(out))
+
+
+def _plot_side_by_side(stores: list[Path], datasets: list, kinds: list[str], out: Path,
+                       normalise: bool, overlay: Optional[list[Path]]) -> None:
+    from ..plot import save
+    from ..plot.compare import compare_figure
+
+    if overlay:
+        raise ParameterError("overlay", [str(p) for p in overlay],
+                             "draws on one map: give one store and one --kind")
+    try:
+        fig = compare_figure(datasets, kinds, normalise=normalise)
+    except ValueError as exc:
+        raise ParameterError("store", " ".join(map(str, stores)), str(exc)) from None
     out.parent.mkdir(parents=True, exist_ok=True)
     save(fig, out)
     typer.echo(str(out))

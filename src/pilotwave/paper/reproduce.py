@@ -134,7 +134,7 @@ def build_fig4(fig_spec: Figure, opts: Options):
 
     n = len(fig_spec.panels)
     fig = new_figure(10.0, 3.3 * n)
-    gs = fig.add_gridspec(n, 2, width_ratios=[1.9, 1.0])   # the 3-D cell about square
+    gs = fig.add_gridspec(n, 2, width_ratios=[1.75, 1.0], wspace=0.0)   # the 3-D cell about square
     for i, panel in enumerate(fig_spec.panels):
         ds = run_trajectory(panel, opts, dt_out=0.01)
         ax = fig.add_subplot(gs[i, 0])
@@ -155,7 +155,8 @@ def build_fig4(fig_spec: Figure, opts: Options):
             ins.set_gid("inset")
         ax3 = fig.add_subplot(gs[i, 1], projection="3d")
         phase_space(ds, ax=ax3, t_range=t_range)
-        ax3.set_box_aspect(None, zoom=0.85)   # room for the Z label
+        ax3.set_box_aspect(None, zoom=0.95)
+        ax3.set_anchor("W")   # against the space-time panel: no blank gap between them
     return fig
 
 

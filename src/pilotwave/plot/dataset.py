@@ -6,6 +6,7 @@ The layout of a sweep Dataset is described in ``plot.maps``; orientation rules t
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any, Mapping
 
@@ -132,9 +133,38 @@ def fixed_text(ds: xr.Dataset, axes: tuple[str, ...]) -> str:
     parts = [text] if text else []
     if ic:
         parts.append(f"IC {ic}")
-    if ds.attrs.get("model") == "lowmemory":
-        parts.append("low-memory model")
+    label = model_label(str(ds.attrs.get("model", "full")))
+    if label:
+        parts.append(label)
     return "; ".join(parts)
+
+
+def model_label(name: str) -> str:
+    """A short title for a model name: '' for eq. (3) (the default), 'low-memory model', the
+    wave form of a multi-mode model in mathtext, plus the disorder if any."""
+    base, _, disorder = name.partition("+disorder[")
+    if base == "full":
+        text = ""
+    elif base == "lowmemory":
+        text = "low-memory model"
+    else:
+        spec = getattr(model_of(base), "spectrum", None)
+        wave = getattr(spec, "wave", "")
+        if wave == "sin":
+            text = r"$W = \cos x$"
+        elif wave == "bessel":
+            text = rf"$W = J_0(x)$, {spec.modes} modes"
+        elif wave == "bessel-gauss":
+            text = (rf"$W = J_0(x)\,e^{{-(x/\delta)^2}}$, $\delta = {spec.decay / math.pi:.3g}\pi$"
+                    f", {spec.modes} modes")
+        else:
+            text = base
+    if disorder:
+        fields = dict(f.split("=", 1) for f in disorder.rstrip("]").split(",") if "=" in f)
+        extra = (f"{fields.get('kind', '')} disorder S = {fields.get('strength', '?')}, "
+                 f"seed {fields.get('seed', '?')}")
+        text = f"{text}, {extra}" if text else extra
+    return text
 
 
 def behavior_codes(da: xr.DataArray) -> np.ma.MaskedArray:
@@ -150,30 +180,70 @@ def missing_handles(codes: np.ma.MaskedArray) -> list[Any]:
     return [not_computed_handle()] if np.ma.getmaskarray(codes).any() else []
 
 
+@functools.lru_cache(maxsize=32)
+def model_of(name: str) -> Any:
+    """The model a stored name rebuilds (``model.get_model``), cached: a multi-mode spectrum
+    takes a quadrature to build."""
+    from ..model import get_model   # here: plotting a store needs no model until asked
+
+    return get_model(name)
+
+
+def free_speed(ds: xr.Dataset, r: Any) -> np.ndarray:
+    """The free walker's speed u*(r) of the dataset's model, elementwise (NaN where there is
+    none): sqrt(r - 1) for eq. (3); for another model the velocity of its ``walker``
+    initial condition (the low-memory root of v = (r/e) sin v, a wave form's own walker)."""
+    r = np.asarray(r, dtype=float)
+    name = str(ds.attrs.get("model", "full"))
+    if name == "full":
+        return np.sqrt(np.where(r > 1.0, r - 1.0, np.nan))
+    from ..errors import ParameterError
+    from ..model import InitialCondition, Params
+
+    model, walker = model_of(name), InitialCondition("walker")
+    B = value(ds, "B") or 1.0
+
+    def one(rv: float) -> float:
+        try:
+            return abs(float(model.initial_state(Params(1.0, rv, 0.0, B), walker)[1]))
+        except (ParameterError, ValueError, ArithmeticError):
+            return math.nan
+
+    return np.vectorize(one, otypes=[float])(r)
+
+
+def speed_symbol(ds: xr.Dataset) -> str:
+    """TeX of the free walking speed: sqrt(r-1) for eq. (3), u^* for another model."""
+    return r"\sqrt{r-1}" if str(ds.attrs.get("model", "full")) == "full" else "u^*"
+
+
 def speed(ds: xr.Dataset, variable: str, normalise: bool) -> xr.DataArray:
-    """|variable|, divided by the free-walking speed sqrt(r-1) when ``normalise``."""
+    """|variable|, divided by the free-walking speed u* (sqrt(r-1) for eq. 3) when
+    ``normalise``."""
     if variable not in ds:
         raise ValueError(f"the dataset has no variable {variable!r}")
     out = abs(ds[variable].astype(float))
     if normalise:
         if "r" in out.dims:
-            r = ds["r"]
+            free = xr.DataArray(free_speed(ds, ds["r"].values), coords={"r": ds["r"]},
+                                dims=("r",))
         else:
             r = value(ds, "r")
             if r is None:
                 raise ValueError("normalise=True needs r (a fixed attribute or a swept dim)")
-        free = np.sqrt(xr.where(r > 1.0, r - 1.0, np.nan)) if isinstance(r, xr.DataArray) \
-            else (math.sqrt(r - 1.0) if r > 1.0 else math.nan)
-        if not isinstance(free, xr.DataArray) and not math.isfinite(free):
-            raise ValueError(f"normalise=True needs r > 1 (free walking speed sqrt(r-1)); r = {r:g}")
+            free = float(free_speed(ds, r))
+            if not math.isfinite(free):
+                raise ValueError(f"normalise=True needs a free walker (for eq. 3 r > 1, "
+                                 f"speed sqrt(r-1)); r = {r:g}")
         out = out / free
     return out
 
 
-def speed_label(variable: str, normalise: bool) -> str:
+def speed_label(variable: str, normalise: bool, ds: xr.Dataset | None = None) -> str:
     if variable.startswith("sample_mean_velocity"):
         base = r"|\langle X \rangle|"
     else:
         escaped = variable.replace("_", r"\_")
         base = rf"|\mathrm{{{escaped}}}|"
-    return f"${base}/\\sqrt{{r-1}}$" if normalise else f"${base}$"
+    symbol = speed_symbol(ds) if ds is not None else r"\sqrt{r-1}"
+    return f"${base}/{symbol}$" if normalise else f"${base}$"

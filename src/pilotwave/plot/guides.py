@@ -1,5 +1,11 @@
 """Guide curves on maps, from closed forms: the trough's stability boundary r = r_c (paper
-eq. 5) on (sigma, r) and (A, B) axes, and the free walker's X0 = +-sqrt(r - 1) on X0 axes."""
+eq. 5) on (sigma, r) and (A, B) axes, and the free walker's X0 = +-sqrt(r - 1) on X0 axes.
+
+For a multi-mode wave form the rest state's linearisation is that of eq. (3) with r replaced by
+r_eff = r kappa, kappa = -W''(0) (docs/multimode.md, "Equilibria"), so its boundary is
+r kappa = r_c; its free walker is the wave's own (``dataset.free_speed``). The low-memory model
+(its trough's stability is eq. A1, not eq. 5) and disordered potentials (no lattice of troughs)
+get no stability curve."""
 
 from __future__ import annotations
 
@@ -11,7 +17,7 @@ from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
 from ..stability import critical_r
-from .dataset import PARAMS, value
+from .dataset import PARAMS, free_speed, model_of, speed_symbol, value
 from .style import ic_kind
 
 CURVE_POINTS = 1000
@@ -19,12 +25,32 @@ STABILITY_STYLE = dict(color="k", lw=1.4, ls="-")
 FREE_WALKER_STYLE = dict(color="k", lw=1.2, ls="--")   # dashed: told apart from r = r_c
 
 
+def trough_r_scale(ds: xr.Dataset) -> float | None:
+    """kappa with r_eff = kappa r for the trough's linear stability (eq. 5 with r_eff): 1 for
+    eq. (3), -W''(0) for a clean multi-mode wave; None where eq. 5 does not apply."""
+    name = str(ds.attrs.get("model", "full"))
+    if name == "full":
+        return 1.0
+    if not name.startswith("multimode") or "+disorder[" in name:
+        return None
+    spectrum = getattr(model_of(name), "spectrum", None)
+    kappa = float(spectrum.curvature()) if spectrum is not None else math.nan
+    return kappa if math.isfinite(kappa) and kappa > 0.0 else None
+
+
 def shows_stability_curve(ds: xr.Dataset) -> bool:
     """The trough's linear stability boundary (a property of the parameters, whatever the
-    start) belongs on the full model's maps: started at rest it bounds the stationary
-    region (Figs. 3, 5), from a walker it shows where the stable state coexists with
-    walkers (Fig. 6a, b). Not on maps of initial conditions (other axes: no curve)."""
-    return ds.attrs.get("model", "full") == "full" and ic_kind(ds.attrs) in ("stationary", "walker")
+    start) belongs on the maps of eq. (3) and of the clean multi-mode waves: started at rest
+    it bounds the stationary region (Figs. 3, 5), from a walker it shows where the stable
+    state coexists with walkers (Fig. 6a, b). Not on maps of initial conditions (other axes:
+    no curve)."""
+    return ic_kind(ds.attrs) in ("stationary", "walker") and trough_r_scale(ds) is not None
+
+
+def stability_label(ds: xr.Dataset) -> str:
+    return ("linear stability, $r = r_c$" if trough_r_scale(ds) == 1.0 and
+            str(ds.attrs.get("model", "full")) == "full"
+            else r"linear stability, $r_{\mathrm{eff}} = r_c$")
 
 
 def _grid(lo: float, hi: float, positive: bool = True) -> np.ndarray:
@@ -42,6 +68,7 @@ def stability_curve_points(ds: xr.Dataset, x: str, y: str,
     """Points (x, y) of r = r_c (paper eq. 5) on (sigma, r) or (A, B) axes, else None."""
     if not shows_stability_curve(ds):
         return None
+    kappa = float(trough_r_scale(ds))
     lims = {x: xlim, y: ylim}
     pair = {x, y}
     if pair == {"sigma", "r"}:
@@ -51,13 +78,13 @@ def stability_curve_points(ds: xr.Dataset, x: str, y: str,
         sigma = _grid(*lims["sigma"])
         if sigma.size == 0:
             return None
-        curve = {"sigma": sigma, "r": np.asarray(critical_r(sigma, A, B), dtype=float)}
+        curve = {"sigma": sigma, "r": np.asarray(critical_r(sigma, A, B), dtype=float) / kappa}
     elif pair == {"A", "B"}:
         sigma, r = value(ds, "sigma"), value(ds, "r")
-        if sigma is None or r is None or not sigma > 0 or r < 1.0:
+        if sigma is None or r is None or not sigma > 0 or kappa * r < 1.0:
             return None
-        # r = r_c(sigma, A, B) = 1 + AB sigma/(sigma+1) is the hyperbola AB = c
-        c = (r - 1.0) / (float(critical_r(sigma, 1.0, 1.0)) - 1.0)
+        # kappa r = r_c(sigma, A, B) = 1 + AB sigma/(sigma+1) is the hyperbola AB = c
+        c = (kappa * r - 1.0) / (float(critical_r(sigma, 1.0, 1.0)) - 1.0)
         B = _grid(*lims["B"])
         if B.size == 0:
             return None
@@ -76,7 +103,7 @@ def draw_stability_curve(ax: Axes, ds: xr.Dataset, x: str, y: str) -> Line2D | N
     visible = ((px >= min(xlim)) & (px <= max(xlim)) & (py >= min(ylim)) & (py <= max(ylim)))
     if not visible.any():   # e.g. the hyperbola AB = c lies beyond the plotted (A, B) range
         return None
-    (line,) = ax.plot(*pts, label="linear stability, $r = r_c$", gid="stability_curve",
+    (line,) = ax.plot(*pts, label=stability_label(ds), gid="stability_curve",
                       **STABILITY_STYLE)
     ax.set_xlim(xlim)
     ax.set_ylim(ylim)
@@ -84,7 +111,8 @@ def draw_stability_curve(ax: Axes, ds: xr.Dataset, x: str, y: str) -> Line2D | N
 
 
 def draw_free_walker(ax: Axes, ds: xr.Dataset, x: str, y: str) -> list[Line2D]:
-    """X0 = +-sqrt(r-1) on maps with an X0 axis (r fixed: straight lines; r swept: curves)."""
+    """X0 = +-u* on maps with an X0 axis (r fixed: straight lines; r swept: curves); u* the
+    model's free walking speed, sqrt(r-1) for eq. (3)."""
     if "X0" not in (x, y):
         return []
     xlim, ylim = ax.get_xlim(), ax.get_ylim()
@@ -96,18 +124,20 @@ def draw_free_walker(ax: Axes, ds: xr.Dataset, x: str, y: str) -> list[Line2D]:
         r = _grid(max(min(rlim), 1.0), max(rlim))
         if r.size == 0:
             return []
+        u = free_speed(ds, r)
         for s in (1.0, -1.0):
-            v = s * np.sqrt(r - 1.0)
+            v = s * u
             pts = (r, v) if x == "r" else (v, r)
             lines += ax.plot(*pts, gid="free_walker", **FREE_WALKER_STYLE)
             signs.append(s)
     else:
         r = value(ds, "r")
-        if r is None or not r > 1.0:
+        u = float(free_speed(ds, r)) if r is not None else math.nan
+        if not math.isfinite(u):
             return []
         vlim = ylim if y == "X0" else xlim
         for s in (1.0, -1.0):
-            v = s * math.sqrt(r - 1.0)
+            v = s * u
             if not min(vlim) <= v <= max(vlim):
                 continue
             draw = ax.axhline if y == "X0" else ax.axvline
@@ -115,7 +145,7 @@ def draw_free_walker(ax: Axes, ds: xr.Dataset, x: str, y: str) -> list[Line2D]:
             signs.append(s)
     if lines:   # the legend names the lines drawn: +-, + or - sqrt(r-1)
         sign = r"\pm" if len(set(signs)) == 2 else ("" if signs[0] > 0 else "-")
-        lines[0].set_label(rf"free walker, $X_0 = {sign}\sqrt{{r-1}}$")
+        lines[0].set_label(rf"free walker, $X_0 = {sign}{speed_symbol(ds)}$")
     ax.set_xlim(xlim)
     ax.set_ylim(ylim)
     return lines
@@ -135,7 +165,7 @@ def draw_guides(ax: Axes, ds: xr.Dataset, x: str, y: str, stability_curve: bool,
 
 
 def stability_thresholds(ds: xr.Dataset, p: str, lo: float, hi: float) -> np.ndarray:
-    """Values of the swept ``p`` in [lo, hi] where r crosses r_c (1-D sweeps)."""
+    """Values of the swept ``p`` in [lo, hi] where r (r_eff) crosses r_c (1-D sweeps)."""
     if p not in PARAMS or not shows_stability_curve(ds):
         return np.array([])
     vals = {n: value(ds, n) for n in PARAMS if n != p}
@@ -145,7 +175,8 @@ def stability_thresholds(ds: xr.Dataset, p: str, lo: float, hi: float) -> np.nda
     if grid.size == 0:
         return np.array([])
     vals[p] = grid
-    f = vals["r"] - np.asarray(critical_r(vals["sigma"], vals["A"], vals["B"]), dtype=float)
+    kappa = float(trough_r_scale(ds))
+    f = kappa * vals["r"] - np.asarray(critical_r(vals["sigma"], vals["A"], vals["B"]), dtype=float)
     f = np.broadcast_to(f, grid.shape)
     i = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
     # linear interpolation of the crossing

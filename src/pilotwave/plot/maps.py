@@ -90,19 +90,24 @@ def velocity_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
                  ax: Axes | None = None, normalise: bool = False,
                  variable: str = VELOCITY_VARIABLE, *, select: Mapping[str, float] | None = None,
                  levels: int = 20, cmap: str = "viridis", stability_curve: bool = True,
-                 free_walker: bool = True, title: bool = True) -> Figure:
-    """Filled contours of |<X>| (``variable``) with a colour bar, optionally / sqrt(r-1)."""
+                 free_walker: bool = True, title: bool = True, colorbar: bool = True,
+                 top: float | None = None) -> Figure:
+    """Filled contours of |<X>| (``variable``) with a colour bar, optionally / u* (the free
+    walking speed, sqrt(r-1) for eq. 3). ``top``: the colour scale's upper end (default the
+    data's maximum; a shared scale for maps side by side); ``colorbar=False`` leaves the bar
+    to the caller (the contour set has gid ``velocity``)."""
     sub, dims = reduce(ds, 2, select, keep=(x, y))
     x, y = orient(dims, x, y)
     fig, ax = _axes(ax, 6.4, 4.6)
     data = speed(sub, variable, normalise).transpose(y, x).values
     xc, yc = sub[x].values, sub[y].values
     finite = data[np.isfinite(data)]
-    top = float(finite.max()) if finite.size else 1.0
+    if top is None:
+        top = float(finite.max()) if finite.size else 1.0
     if not top > 0:
         top = 1.0
     bounds = MaxNLocator(levels).tick_values(0.0, top)
-    label = speed_label(variable, normalise)
+    label = speed_label(variable, normalise, sub)
     if xc.size >= 2 and yc.size >= 2:
         art = ax.contourf(xc, yc, np.ma.masked_invalid(data), levels=bounds, cmap=cmap)
         ax.set_xlim(xc.min(), xc.max())
@@ -113,7 +118,8 @@ def velocity_map(ds: xr.Dataset, x: str | None = None, y: str | None = None,
         ax.set_xlim(ex.min(), ex.max())
         ax.set_ylim(ey.min(), ey.max())
     art.set_gid("velocity")
-    fig.colorbar(art, ax=ax, label=label)
+    if colorbar:
+        fig.colorbar(art, ax=ax, label=label)
     extra = draw_guides(ax, sub, x, y, stability_curve, free_walker)
     if extra:  # inside the axes: above them it collides with a long (panel-labelled) title
         ax.legend(handles=extra, loc="best", fontsize="small", frameon=True, framealpha=0.85)
@@ -157,7 +163,7 @@ def behavior_strip(ds: xr.Dataset, axes: tuple[Axes, Axes] | None = None, *,
         sp = speed(sub, variable, normalise).values
         curve_ax.plot(pc[order], sp[order], color="k", lw=1.0,
                       marker="o" if pc.size <= 60 else None, ms=2.5, gid="velocity")
-        curve_ax.set_ylabel(speed_label(variable, normalise))
+        curve_ax.set_ylabel(speed_label(variable, normalise, sub))
         curve_ax.set_ylim(bottom=0.0)
     codes = behavior_codes(sub["behavior"])
     cmap, norm = behavior_cmap()
