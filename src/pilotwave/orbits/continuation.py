@@ -37,6 +37,10 @@ class Settings:
     ds_max: float = 0.5
     max_points: int = 400
     detect: bool = True
+    # no special points are detected over this many first steps: a branch switched at a
+    # bifurcation point starts beside it, where the test functions are ambiguous (the doubled
+    # orbit at a period doubling has a second multiplier at +1, a pitchfork in the doubled problem)
+    detect_after: int = 0
 
 
 @dataclass
@@ -203,7 +207,7 @@ class Continuation:
                     continue
                 w, J, ev, its = got
                 cp = self.point(prob, w, J, ev, prev.tangent, its)
-                if s.detect:
+                if s.detect and len(points) > s.detect_after:
                     for sp in self.detect(prev, cp, prob, len(points) - 1):
                         specials.append(sp)
                         sink.special(sp)

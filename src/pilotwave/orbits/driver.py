@@ -5,7 +5,7 @@ and the period-doubled branches of one transect, written to a branch store as th
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -208,6 +208,7 @@ def continue_branches(params: Params, vary: str, lo: float, hi: float, *, out: s
                            "did not converge", echo)
                 continue
             w = got[0]
-            c2 = Continuation(doubled, c2.params(w[-1]), k, (lo, hi), settings)
+            c2 = Continuation(doubled, c2.params(w[-1]), k, (lo, hi),
+                              replace(settings, detect_after=1))
             pending.append((c2, w[:-1], f"period doubling at {vary} = {sp.value:.6g}", 1.0, t))
     return report

@@ -10,17 +10,18 @@ complex pair (Neimark-Sacker, torus).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-TRIVIAL_TOL = 1e-6   # |mu_trivial - 1| above this flags an inaccurate orbit or monodromy
+TRIVIAL_TOL = 1e-6   # |M f - f| / |f| above this flags an inaccurate orbit or monodromy
 
 
 @dataclass(frozen=True)
 class Floquet:
     multipliers: np.ndarray   # all n, the trivial one first, then by decreasing modulus
-    trivial_error: float      # |mu_trivial - 1|
+    trivial_error: float      # |M f - f| / |f|: how far the identity M f = f fails
 
     @property
     def trivial(self) -> complex:
@@ -56,15 +57,27 @@ class Floquet:
                 "neimark-sacker": float(np.real(ns))}
 
 
+def field_basis(field: np.ndarray) -> np.ndarray:
+    """An orthonormal basis (a Householder reflector, symmetric) whose first column is
+    +-field / |field|."""
+    n = field.size
+    u = field / max(np.linalg.norm(field), 1e-300)
+    w = np.eye(n)[0] + math.copysign(1.0, u[0]) * u    # away from cancellation
+    w /= np.linalg.norm(w)
+    return np.eye(n) - 2.0 * np.outer(w, w)
+
+
 def floquet(monodromy: np.ndarray, field: np.ndarray) -> Floquet:
-    """Multipliers of ``monodromy``; the trivial one is the eigenvalue whose eigenvector is
-    most nearly parallel to the vector field ``field`` at the start point (among those within
-    1e-3 of 1; else the one nearest 1)."""
-    mu, V = np.linalg.eig(monodromy)
-    f = field / max(np.linalg.norm(field), 1e-300)
-    align = np.abs(np.conj(V).T @ f) / np.maximum(np.linalg.norm(V, axis=0), 1e-300)
-    near = np.abs(mu - 1.0) < 1e-3
-    i = int(np.argmax(np.where(near, align, -1.0))) if near.any() else int(np.argmin(np.abs(mu - 1.0)))
-    rest = np.delete(mu, i)
+    """Multipliers of ``monodromy`` by deflating the known eigenvector: in a basis Q whose first
+    column is the vector field ``field`` at the start point, Q^T M Q has first column e_1 (since
+    M f = f), so the trivial multiplier is its (1, 1) entry and the nontrivial ones are the
+    eigenvalues of the trailing block. No eigenvalue is chosen, so a nontrivial multiplier at or
+    near +1 (a fold, or the doubled orbit at a period doubling) cannot be mistaken for the
+    trivial one. ``trivial_error`` is |M f - f| / |f|, the residual of that identity."""
+    Q = field_basis(np.asarray(field, float))
+    R = Q.T @ monodromy @ Q
+    trivial = R[0, 0]
+    error = float(math.hypot(trivial - 1.0, float(np.linalg.norm(R[1:, 0]))))
+    rest = np.linalg.eigvals(R[1:, 1:]).astype(complex)
     rest = rest[np.lexsort((-rest.imag, -np.abs(rest)))]
-    return Floquet(np.concatenate([[mu[i]], rest]), float(abs(mu[i] - 1.0)))
+    return Floquet(np.concatenate([[complex(trivial)], rest]), error)

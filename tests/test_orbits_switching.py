@@ -1,0 +1,143 @@
+"""Floquet multipliers by deflation and branch switching at a period doubling
+(docs/continuation.md), against independent facts: a matrix built with known eigenvalues,
+numpy's eigenvalues, scipy's DOP853 with the paper's right-hand sides (tests/orbitcheck.py)."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from pilotwave.model import FULL, Params
+from pilotwave.orbits import OrbitGuess, find_periodic, floquet, flow
+from pilotwave.orbits.continuation import Continuation, Settings, period_doubled_start
+from pilotwave.orbits.shooting import OrbitProblem, param_index
+
+from orbitcheck import RTOL, eq3, maxima_per_period, period_from_returns, section_returns
+
+WAVELENGTH = 2 * math.pi / 5.0      # B = 5
+
+
+# -- Floquet multipliers by deflation ---------------------------------------------------------
+
+def test_deflation_recovers_a_multiplier_next_to_the_trivial_one_in_a_jordan_pair():
+    """M = S J S^-1, J = diag(1, 1 - 1e-9, 0.5, -0.2) with J[0, 1] = 1 (the pair is nearly a
+    Jordan block, as beside a fold of cycles), the field along S e_1. The eigenvalues of M split
+    the pair with errors of ~6e-9 (so choosing the trivial one among them cannot resolve a
+    multiplier 1e-9 from 1); deflating the field gives 1 - 1e-9 to round-off."""
+    rng = np.random.default_rng(3)
+    S = rng.standard_normal((4, 4)) + 3.0 * np.eye(4)
+    mu = np.array([1.0, 1.0 - 1e-9, 0.5, -0.2])
+    J = np.diag(mu)
+    J[0, 1] = 1.0
+    M = S @ J @ np.linalg.inv(S)
+    fl = floquet(M, -2.5 * S[:, 0])
+    assert fl.trivial_error < 1e-13 and abs(fl.trivial - 1.0) < 1e-13
+    assert np.max(np.abs(fl.nontrivial.imag)) < 1e-13
+    assert np.max(np.abs(fl.nontrivial.real - mu[1:])) < 1e-13    # sorted by decreasing modulus
+    assert fl.test_functions()["fold"] == pytest.approx(-1e-9 * 0.5 * 1.2, rel=1e-5)
+
+
+@pytest.mark.parametrize("prm,T_paper", [((8.0, 15.0, 1.0, 5.0), 3.378),     # Fig. 3(d)
+                                         ((10.0, 10.0, 1.0, 5.0), 23.26)])   # Fig. 4(a)
+def test_deflated_multipliers_are_numpys_eigenvalues_without_the_one_at_1(prm, T_paper):
+    orbit = find_periodic(Params(*prm), "stationary")
+    assert orbit.converged and abs(orbit.period - T_paper) < 5e-3 and orbit.stable
+    M = flow(FULL, np.array(prm), orbit.y0, orbit.period).jacobian
+    mu = np.linalg.eigvals(M)
+    i = int(np.argmin(np.abs(mu - 1.0)))
+    assert abs(mu[i] - 1.0) < 1e-6
+    rest = np.delete(mu, i)
+    rest = rest[np.lexsort((-rest.imag, -np.abs(rest)))]
+    f = np.array(eq3(prm)[0](0.0, orbit.y0))
+    fl = floquet(M, f)
+    scale = max(1.0, float(np.linalg.norm(M, 2)))
+    assert np.max(np.abs(fl.nontrivial - rest)) < 1e-10 * scale
+    assert fl.trivial_ok and abs(fl.trivial - 1.0) < 1e-8
+
+
+# -- branch switching at the period doubling of the runaway branch (sigma = 8) ---------------
+
+@functools.lru_cache(maxsize=1)
+def period_doubling():
+    """The runaway orbit (n = 3) of the trough's trajectory at (A, B, sigma, r) = (1, 5, 8, 11),
+    continued down in r to its period doubling: (continuation, located point)."""
+    prm = Params(8.0, 11.0, 1.0, 5.0)
+    orbit = find_periodic(prm, "stationary")
+    assert orbit.converged and orbit.n_shift == 3 and orbit.stable
+    cont = Continuation(OrbitProblem(FULL, 3, orbit.segments), FULL.pack(prm), param_index("r"),
+                        (8.0, 14.0), Settings(max_points=40))
+    _, specials, reason = cont.run(orbit.u, -1.0, stop_on=("period-doubling",))
+    pd = [sp for sp in specials if sp.kind == "period-doubling"]
+    assert len(pd) == 1, (specials, reason)
+    return cont, pd[0]
+
+
+@functools.lru_cache(maxsize=2)
+def doubled_branch(max_points: int):
+    """The branch switched at the period doubling (as ``continue_branches`` does): (doubled
+    problem, points, special points, reason)."""
+    cont, sp = period_doubling()
+    p = cont.params(sp.value)
+    doubled, u2, t = period_doubled_start(cont.problem, p, sp)
+    got = Continuation(doubled, p, cont.k, (8.0, 14.0)).correct(
+        doubled.with_ref(u2, p), np.concatenate([u2, [sp.value]]), t)
+    assert got is not None
+    w = got[0]
+    c2 = Continuation(doubled, cont.params(w[-1]), cont.k, (8.0, 14.0),
+                      Settings(max_points=max_points, detect_after=1))
+    return (doubled, *c2.run(w[:-1], 1.0, t0=t))
+
+
+def test_period_doubled_branch_continues_with_twice_the_period_and_squared_multipliers():
+    _, sp = period_doubling()
+    assert 8.55 < sp.value < 8.65 and np.min(np.abs(sp.multipliers[1:] + 1.0)) < 1e-6
+    doubled, points, specials, reason = doubled_branch(15)
+    assert doubled.n_shift == 6 and reason == "maximum number of points", reason
+    assert len(points) == 15 and specials == []      # no spurious fold at the branch point
+    assert all(p.residual < 1e-8 and p.floquet.trivial_ok for p in points)
+    r = np.array([p.w[-1] for p in points])
+    T = np.array([p.w[-2] for p in points])
+    assert np.all(r < sp.value + 1e-7) and r[-1] < sp.value - 1e-6     # it exists below the PD
+    assert np.max(np.abs(T[:10] / (2 * sp.period) - 1.0)) < 1e-4
+    # beside the branch point: the doubled orbit's multipliers are the single orbit's squared
+    # (the -1 becomes a second +1: the pitchfork of the doubled problem)
+    squares = np.sort((sp.multipliers[1:] ** 2).real)
+    assert np.max(np.abs(np.sort(points[0].floquet.nontrivial.real) - squares)) < 1e-6
+    # an independent integrator returns the last point's start after one period, shifted by
+    # 2n = 6 wavelengths
+    ys, T_last = doubled.split(points[-1].w[:-1])
+    f, _ = eq3(cont_params(points[-1].w[-1]))
+    sol = solve_ivp(f, (0, T_last), ys[0], method="DOP853", rtol=RTOL, atol=RTOL)
+    end = sol.y[:, -1] - ys[0]
+    assert abs(end[0] - 6 * WAVELENGTH) < 1e-8 and np.max(np.abs(end[1:])) < 1e-8
+
+
+def cont_params(r: float) -> tuple[float, float, float, float]:
+    return (8.0, float(r), 1.0, 5.0)
+
+
+@pytest.mark.slow
+def test_period_doubled_orbit_is_the_attractor_where_it_is_stable():
+    """Further down the doubled branch (before its own period doubling) the doubled orbit is
+    stable and the single orbit unstable (a supercritical period doubling): a long scipy
+    simulation started beside it returns the doubled period and a shift of 6 wavelengths."""
+    _, sp = period_doubling()
+    _, points, specials, _ = doubled_branch(125)
+    second = [s.index for s in specials if s.kind == "period-doubling"]
+    last = second[0] if second else len(points) - 1
+    best = min(points[:last], key=lambda p: abs(p.floquet.leading))
+    r, T = float(best.w[-1]), float(best.w[-2])
+    assert abs(best.floquet.leading) < 0.5 and 8.59 < r < sp.value
+    single = find_periodic(Params(*cont_params(r)), OrbitGuess(sp.u[:4], sp.period, 3))
+    assert single.converged and not single.stable and single.floquet.leading.real < -1.0
+    orbit = find_periodic(Params(*cont_params(r)), OrbitGuess(best.w[:4], T, 6), segments=2)
+    assert orbit.converged and orbit.stable and abs(orbit.period - T) < 1e-8
+    y = orbit.y0 + 1e-4 * np.random.default_rng(2).standard_normal(4)
+    t, Y = section_returns("full", cont_params(r), y, 80 * T)
+    T_sim, n_sim = period_from_returns(t, Y, 5.0, maxima_per_period(orbit))
+    assert n_sim == 6
+    assert abs(T_sim / T - 1.0) < 1e-6
