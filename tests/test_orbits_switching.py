@@ -1,19 +1,25 @@
-"""Floquet multipliers by deflation and branch switching at a period doubling
-(docs/continuation.md), against independent facts: a matrix built with known eigenvalues,
-numpy's eigenvalues, scipy's DOP853 with the paper's right-hand sides (tests/orbitcheck.py)."""
+"""Floquet multipliers by deflation, branch switching at a period doubling and the
+attractor-following transect at a fold of cycles (docs/continuation.md), against independent
+facts: a matrix built with known eigenvalues, numpy's eigenvalues, scipy's DOP853 with the
+paper's right-hand sides (tests/orbitcheck.py), and brute-force simulations compared with the
+points the continuation locates in the same test."""
 
 from __future__ import annotations
 
 import functools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from pilotwave.analysis import Behavior, RunConfig, evaluate_points
+from pilotwave.errors import ParameterError
 from pilotwave.model import FULL, Params
 from pilotwave.orbits import OrbitGuess, find_periodic, floquet, flow
 from pilotwave.orbits.continuation import Continuation, Settings, period_doubled_start
+from pilotwave.orbits.following import following_transect
 from pilotwave.orbits.shooting import OrbitProblem, param_index
 
 from orbitcheck import RTOL, eq3, maxima_per_period, period_from_returns, section_returns
@@ -141,3 +147,60 @@ def test_period_doubled_orbit_is_the_attractor_where_it_is_stable():
     T_sim, n_sim = period_from_returns(t, Y, 5.0, maxima_per_period(orbit))
     assert n_sim == 6
     assert abs(T_sim / T - 1.0) < 1e-6
+
+
+# -- the attractor-following transect through the runaway fold --------------------------------
+
+def test_following_transect_leaves_the_runaway_class_within_one_step_of_the_fold():
+    """Stepping r up from the runaway orbit (n = 3) at r = 11, each point started where the
+    previous one ended: the runaway class holds up to the last grid point below the fold the
+    continuation locates, and no further (from the trough it ends 0.4 earlier: coexistence)."""
+    prm = Params(8.0, 11.0, 1.0, 5.0)
+    orbit = find_periodic(prm, "stationary")
+    cont = Continuation(OrbitProblem(FULL, orbit.n_shift, orbit.segments), FULL.pack(prm),
+                        param_index("r"), (10.0, 15.0), Settings(max_points=20))
+    _, specials, _ = cont.run(orbit.u, 1.0, stop_on=("fold",))
+    fold = next(sp for sp in specials if sp.kind == "fold").value
+    assert 13.5 < fold < 13.8
+    step = 0.05
+    r = np.round(np.arange(11.0, 14.2 + 1e-9, step), 12)
+    out = following_transect(prm, "r", r, orbit.y0)
+    runaway3 = (out["behavior"] == Behavior.runaway) & (np.abs(out["wavelengths_per_period"]) == 3)
+    assert np.all(runaway3[r < fold]), r[~runaway3 & (r < fold)]
+    assert not np.any(runaway3[r > fold])
+    last = r[runaway3].max()
+    assert fold - step < last < fold
+    beyond = out["behavior"][r > fold]
+    assert np.all(beyond == Behavior.back_and_forth)      # the orbit of Fig. 3(d)'s family
+
+
+def test_evaluate_points_starts_from_given_states_and_refuses_wrong_shapes():
+    """States given as (x, X, Y, Z) run exactly as the custom rule's (x0, X0, X0, X0^2)."""
+    pts = {"sigma": 8.0, "r": np.array([11.0, 15.0]), "A": 1.0, "B": 5.0}
+    cfg = RunConfig(t_end=200.0)
+    states = np.array([[0.3, 2.0, 2.0, 4.0]] * 2)
+    given = evaluate_points(pts, cfg, states=states)
+    custom = evaluate_points({**pts, "x0": 0.3, "X0": 2.0}, replace(cfg, ic="custom"))
+    assert np.array_equal(given["final_state"], custom["final_state"])
+    assert not np.array_equal(given["final_state"], evaluate_points(pts, cfg)["final_state"])
+    with pytest.raises(ParameterError, match="states"):
+        evaluate_points(pts, cfg, states=states[:1])
+
+
+def test_following_diagram_up_and_down_differs_exactly_between_the_two_folds():
+    """The diagram's following transect (``--brute-following``) goes up the range from the
+    trough and back down: the two sweeps see different orbits (runaway up, back-and-forth
+    down) exactly on the grid points between the back-and-forth orbit's fold of cycles
+    (r = 10.703445, test_orbits.py) and the runaway orbit's (r = 13.656796, above), and the
+    same orbit outside."""
+    from pilotwave.orbits.diagram import brute_force
+
+    attrs = {"model": "full", "sigma": 8.0, "r": 12.0, "A": 1.0, "B": 5.0, "vary": "r",
+             "range": [10.0, 14.5], "initial_condition": "stationary"}
+    out = brute_force(attrs, 10, following=True)
+    r = out["value"][:10]
+    up, down = out["period"][:10], out["period"][10:][::-1]
+    assert np.array_equal(out["value"][10:], r[::-1]) and np.all(np.isfinite(out["period"]))
+    band = (r > 10.703445) & (r < 13.656796)
+    assert np.all(np.abs(up - down)[band] > 0.5)
+    assert np.all(np.abs(up - down)[~band] < 1e-5 * up[~band])

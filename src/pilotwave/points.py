@@ -25,8 +25,10 @@ SWEEPABLE = ("A", "B", "sigma", "r", "x0", "X0", "seed", "strength")
 DISORDER_SWEEPABLE = ("seed", "strength")
 
 
-def prepare(points: dict[str, np.ndarray], config: RunConfig):
-    """Validated packed parameters, initial states and step caps of N points."""
+def prepare(points: dict[str, np.ndarray], config: RunConfig, states: np.ndarray | None = None):
+    """Validated packed parameters, initial states and step caps of N points. ``states``
+    (N, dim), when given, are the initial states instead of the config's rule (a transect
+    that follows an attractor starts each point where the previous one ended)."""
     model = get_model(config.model)
     unknown = set(points) - set(SWEEPABLE)
     if unknown:
@@ -47,13 +49,18 @@ def prepare(points: dict[str, np.ndarray], config: RunConfig):
             k = swept_disorder[0]
             raise ParameterError(k, float(cols[k][0]) if N else None,
                                  "needs a disordered model (--disorder phase:S)")
+    if states is not None:
+        states = as_float_array("states", states)
+        if states.shape != (N, model.dim) or not np.all(np.isfinite(states)):
+            raise ParameterError("states", f"array of shape {states.shape}",
+                                 f"must be {N} x {model.dim} finite numbers")
     realisations: dict[tuple[float, int], Model] = {}
     P, Y0, H = [], [], []
     for j in range(N):
         params = Params(cols["sigma"][j], cols["r"][j], cols["A"][j], cols["B"][j])
         ic = point_ic(config, cols["x0"][j] if "x0" in cols else None,
                       cols["X0"][j] if "X0" in cols else None)
-        y0 = model.initial_state(params, ic)
+        y0 = model.initial_state(params, ic) if states is None else states[j].copy()
         p = model.pack(params)
         point_model = model
         if swept_disorder:

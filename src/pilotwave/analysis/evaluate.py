@@ -48,7 +48,8 @@ OUTPUTS: dict[str, str] = {
 
 
 def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig(), *,
-                    kernel: str = "auto") -> dict[str, np.ndarray]:
+                    kernel: str = "auto", states: np.ndarray | None = None
+                    ) -> dict[str, np.ndarray]:
     """Integrate and classify N points; returns named 1-D arrays (plus ``maxima_X`` (N, 16),
     ``displacement`` (N, 12): x(t_k) - x(0) at ``layout.checkpoint_times(t_end)``, and
     ``final_state`` (N, dim)).
@@ -63,9 +64,10 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
     run with the exponent everywhere; only periodic and resting points get no exponent (NaN).
 
     ``kernel`` ("auto", "lanes", "scalar"; see ``solvers.batch.integrate_batch``) changes only
-    the speed: both kernels give bitwise the same results.
+    the speed: both kernels give bitwise the same results. ``states`` (N, dim): initial states
+    instead of the config's rule (``points.prepare``).
     """
-    model, P, Y0, H, cols = prepare(points, config)
+    model, P, Y0, H, cols = prepare(points, config, states)
     B = cols["B"]
     kernel = kernel_for(kernel, model.rhs, len(P), model.dim)   # the re-run below runs it too
 

@@ -25,6 +25,7 @@ def continue_(
     from_ic: Annotated[str, typer.Option("--from-ic", help="seed orbit from the trajectory of: stationary | walker | none")] = "stationary",
     plot: Annotated[Optional[Path], typer.Option("--plot", help="draw the diagram (.png, .pdf, .svg)")] = None,
     brute: Annotated[int, typer.Option("--brute", help="points of the brute-force transect under the diagram (0: none)")] = 60,
+    brute_following: Annotated[bool, typer.Option("--brute-following", help="brute-force transect that follows the attractor (each point from the previous one's final state, up the range and back) instead of starting every point from --from-ic: it shows folds and hysteresis")] = False,
     max_points: Annotated[int, typer.Option("--max-points", help="points per branch at most")] = 300,
     ds: Annotated[float, typer.Option("--ds", help="first arclength step")] = 0.02,
     ds_max: Annotated[float, typer.Option("--ds-max", help="largest arclength step")] = 0.5,
@@ -89,7 +90,8 @@ def continue_(
     if plot is not None:
         from ..orbits.diagram import save_diagram
 
-        echo(f"drawing {plot}" + (f" over a brute-force transect of {brute} points" if brute else ""))
-        save_diagram(out, plot, brute)
+        kind = "following brute-force transect" if brute_following else "brute-force transect"
+        echo(f"drawing {plot}" + (f" over a {kind} of {brute} points" if brute else ""))
+        save_diagram(out, plot, brute, brute_following)
     typer.echo(str(out))
     del report

@@ -4,6 +4,7 @@ a brute-force bifurcation diagram of the same transect (docs/continuation.md).""
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -11,25 +12,44 @@ from matplotlib.figure import Figure
 from ..plot.style import fmt, new_figure, save, styled, symbol
 from .store import open_branches
 from ..analysis import RunConfig, evaluate_points
+from ..model import InitialCondition, Params, get_model
+from .following import FOLLOWING_CONFIG, following_transect
 
 MARKERS = {"hopf": ("s", "tab:red"), "fold": ("^", "tab:orange"),
            "period-doubling": ("o", "tab:purple"), "neimark-sacker": ("D", "tab:green")}
 BRANCH_COLORS = ("black", "tab:red", "tab:brown", "tab:cyan", "tab:olive", "tab:pink")
 
 
-def brute_force(attrs: dict, n: int) -> dict[str, np.ndarray]:
-    """The existing sweep's maxima of X and periods on ``n`` points of the transect (paper set-up
-    t_end = 2000, initial condition of the store's run)."""
+def brute_force(attrs: dict, n: int, following: bool = False) -> dict[str, np.ndarray]:
+    """The existing sweep's maxima of X and periods on ``n`` points of the transect: each from
+    the store's initial condition (paper set-up, t_end = 2000), or with ``following`` an
+    attractor-following transect up the range and back down (``following.following_transect``:
+    each point from the previous one's final state, the first from the initial condition)."""
     vary = attrs["vary"]
     lo, hi = attrs["range"]
     values = np.linspace(lo, hi, n)
+    ic = attrs.get("initial_condition", "stationary")
+    ic = "stationary" if ic == "none" else ic
+    if following:
+        return following_both_ways(attrs, values, ic)
     pts = {k: np.full(n, float(attrs[k])) for k in ("sigma", "r", "A", "B")}
     pts[vary] = values
-    ic = attrs.get("initial_condition", "stationary")
-    cfg = RunConfig(model=attrs["model"], ic="stationary" if ic == "none" else ic,
-                    lyapunov=False, early_exit=True)
+    cfg = RunConfig(model=attrs["model"], ic=ic, lyapunov=False, early_exit=True)
     out = evaluate_points(pts, cfg)
     return {"value": values, "maxima_X": out["maxima_X"], "period": out["period"]}
+
+
+def following_both_ways(attrs: dict, values: np.ndarray, ic: str) -> dict[str, np.ndarray]:
+    """A following transect over ``values`` and back, started from ``ic`` at the first value."""
+    model = get_model(attrs["model"])
+    params = Params(*(float(attrs[k]) for k in ("sigma", "r", "A", "B")))
+    start = model.initial_state(replace(params, **{attrs["vary"]: float(values[0])}),
+                                InitialCondition(ic))
+    cfg = replace(FOLLOWING_CONFIG, model=model.name)
+    up = following_transect(params, attrs["vary"], values, start, cfg)
+    down = following_transect(params, attrs["vary"], values[::-1], up["final_state"][-1], cfg)
+    return {k: np.concatenate([up[k], down[k]]) for k in ("value", "maxima_X", "period")} | {
+        "label": "following simulations, up and down (maxima of X)"}
 
 
 def _runs(stable: np.ndarray) -> list[tuple[int, int, bool]]:
@@ -52,7 +72,7 @@ def continuation_diagram(path: str | os.PathLike, brute: dict[str, np.ndarray] |
     if brute is not None:
         v = np.repeat(brute["value"][:, None], brute["maxima_X"].shape[1], axis=1)
         ax.plot(v.ravel(), brute["maxima_X"].ravel(), ".", ms=1.5, color="0.55", rasterized=True)
-        ax.plot([], [], ".", color="0.55", label="simulations (maxima of X)")
+        ax.plot([], [], ".", color="0.55", label=brute.get("label", "simulations (maxima of X)"))
         axT.plot(brute["value"], brute["period"], ".", ms=2, color="0.55")
     origins: list[str] = []
     for br in branches:
@@ -94,9 +114,10 @@ def continuation_diagram(path: str | os.PathLike, brute: dict[str, np.ndarray] |
     return fig
 
 
-def save_diagram(store: str | os.PathLike, out: str | os.PathLike, brute_points: int = 0) -> str:
+def save_diagram(store: str | os.PathLike, out: str | os.PathLike, brute_points: int = 0,
+                 following: bool = False) -> str:
     attrs, _, _ = open_branches(store)
-    brute = brute_force(attrs, brute_points) if brute_points else None
+    brute = brute_force(attrs, brute_points, following) if brute_points else None
     return save(continuation_diagram(store, brute), out)
 
 
