@@ -146,7 +146,8 @@ def test_period_doubled_orbit_is_the_attractor_where_it_is_stable():
     t, Y = section_returns("full", cont_params(r), y, 80 * T)
     T_sim, n_sim = period_from_returns(t, Y, 5.0, maxima_per_period(orbit))
     assert n_sim == 6
-    assert abs(T_sim / T - 1.0) < 1e-6
+    assert abs(T_sim / T - 1.0) < 1e-9
+    assert abs(T_sim - 2 * single.period) > 1e-3     # not two laps of the single orbit
 
 
 # -- the attractor-following transect through the runaway fold --------------------------------
