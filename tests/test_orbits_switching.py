@@ -18,7 +18,7 @@ from pilotwave.analysis import Behavior, RunConfig, evaluate_points
 from pilotwave.errors import ParameterError
 from pilotwave.model import FULL, Params
 from pilotwave.orbits import OrbitGuess, find_periodic, floquet, flow
-from pilotwave.orbits.continuation import Continuation, Settings, period_doubled_start
+from pilotwave.orbits.continuation import Continuation, Settings, period_doubled_branch
 from pilotwave.orbits.following import following_transect
 from pilotwave.orbits.shooting import OrbitProblem, param_index
 
@@ -84,18 +84,12 @@ def period_doubling():
 
 @functools.lru_cache(maxsize=2)
 def doubled_branch(max_points: int):
-    """The branch switched at the period doubling (as ``continue_branches`` does): (doubled
-    problem, points, special points, reason)."""
+    """The branch switched at the period doubling (``continuation.period_doubled_branch``, as
+    ``continue_branches`` switches): (doubled problem, points, special points, reason)."""
     cont, sp = period_doubling()
-    p = cont.params(sp.value)
-    doubled, u2, t = period_doubled_start(cont.problem, p, sp)
-    got = Continuation(doubled, p, cont.k, (8.0, 14.0)).correct(
-        doubled.with_ref(u2, p), np.concatenate([u2, [sp.value]]), t)
-    assert got is not None
-    w = got[0]
-    c2 = Continuation(doubled, cont.params(w[-1]), cont.k, (8.0, 14.0),
-                      Settings(max_points=max_points, detect_after=1))
-    return (doubled, *c2.run(w[:-1], 1.0, t0=t))
+    c2, u0, t = period_doubled_branch(cont, sp, Settings(max_points=max_points))
+    assert c2.settings.detect_after == 1
+    return (c2.problem, *c2.run(u0, 1.0, t0=t))
 
 
 def test_period_doubled_branch_continues_with_twice_the_period_and_squared_multipliers():
@@ -116,13 +110,14 @@ def test_period_doubled_branch_continues_with_twice_the_period_and_squared_multi
     # an independent integrator returns the last point's start after one period, shifted by
     # 2n = 6 wavelengths
     ys, T_last = doubled.split(points[-1].w[:-1])
-    f, _ = eq3(cont_params(points[-1].w[-1]))
+    f, _ = eq3(at_r(points[-1].w[-1]))
     sol = solve_ivp(f, (0, T_last), ys[0], method="DOP853", rtol=RTOL, atol=RTOL)
     end = sol.y[:, -1] - ys[0]
     assert abs(end[0] - 6 * WAVELENGTH) < 1e-8 and np.max(np.abs(end[1:])) < 1e-8
 
 
-def cont_params(r: float) -> tuple[float, float, float, float]:
+def at_r(r: float) -> tuple[float, float, float, float]:
+    """(sigma, r, A, B) on the transect sigma = 8, A = 1, B = 5."""
     return (8.0, float(r), 1.0, 5.0)
 
 
@@ -138,12 +133,12 @@ def test_period_doubled_orbit_is_the_attractor_where_it_is_stable():
     best = min(points[:last], key=lambda p: abs(p.floquet.leading))
     r, T = float(best.w[-1]), float(best.w[-2])
     assert abs(best.floquet.leading) < 0.5 and 8.59 < r < sp.value
-    single = find_periodic(Params(*cont_params(r)), OrbitGuess(sp.u[:4], sp.period, 3))
+    single = find_periodic(Params(*at_r(r)), OrbitGuess(sp.u[:4], sp.period, 3))
     assert single.converged and not single.stable and single.floquet.leading.real < -1.0
-    orbit = find_periodic(Params(*cont_params(r)), OrbitGuess(best.w[:4], T, 6), segments=2)
+    orbit = find_periodic(Params(*at_r(r)), OrbitGuess(best.w[:4], T, 6), segments=2)
     assert orbit.converged and orbit.stable and abs(orbit.period - T) < 1e-8
     y = orbit.y0 + 1e-4 * np.random.default_rng(2).standard_normal(4)
-    t, Y = section_returns("full", cont_params(r), y, 80 * T)
+    t, Y = section_returns("full", at_r(r), y, 80 * T)
     T_sim, n_sim = period_from_returns(t, Y, 5.0, maxima_per_period(orbit))
     assert n_sim == 6
     assert abs(T_sim / T - 1.0) < 1e-9

@@ -12,7 +12,7 @@ lambda component) and located by the secant method on the arclength from the ear
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -320,3 +320,22 @@ def period_doubled_start(problem: OrbitProblem, p: np.ndarray, sp: SpecialPoint,
     t = np.concatenate([t_u, [0.0]])
     t /= np.linalg.norm(t)
     return doubled, u2 + amplitude * t[:-1], t
+
+
+def period_doubled_branch(cont: Continuation, sp: SpecialPoint, settings: Settings | None = None
+                          ) -> tuple[Continuation, np.ndarray, np.ndarray] | None:
+    """The doubled branch at the period doubling ``sp`` of ``cont``'s branch, ready to run:
+    (its continuation, at the corrected start's parameter, the start's unknowns, the start
+    tangent), or None when the start does not converge. It detects no special point over its
+    first step (``Settings.detect_after``: the branch point is a pitchfork of the doubled
+    problem)."""
+    p = cont.params(sp.value)
+    doubled, u2, t = period_doubled_start(cont.problem, p, sp)
+    bounds = (cont.lo, cont.hi)
+    got = Continuation(doubled, p, cont.k, bounds, cont.settings).correct(
+        doubled.with_ref(u2, p), np.concatenate([u2, [sp.value]]), t)
+    if got is None:
+        return None
+    w = got[0]
+    s = replace(settings or cont.settings, detect_after=1)
+    return Continuation(doubled, cont.params(w[-1]), cont.k, bounds, s), w[:-1], t

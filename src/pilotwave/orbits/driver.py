@@ -5,7 +5,7 @@ and the period-doubled branches of one transect, written to a branch store as th
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -14,7 +14,7 @@ from ..errors import ParameterError
 from ..model import Model, Params
 from ..stability import eigenvalues
 from .continuation import BranchSink, Continuation, ContinuationPoint, Settings, SpecialPoint, \
-    period_doubled_start
+    period_doubled_branch
 from .hopf import hopf_orbit_guess, hopf_point
 from .orbit import PeriodicOrbit, find_periodic, seed_from_trajectory
 from .shooting import OrbitProblem, param_index, resolve_model
@@ -198,17 +198,11 @@ def continue_branches(params: Params, vary: str, lo: float, hi: float, *, out: s
         for sp in specials:
             if sp.kind != "period-doubling" or not switch_pd or "period doubling" in origin:
                 continue
-            p_sp = cont.params(sp.value)
-            doubled, u2, t = period_doubled_start(cont.problem, p_sp, sp)
-            c2 = Continuation(doubled, p_sp, k, (lo, hi), settings)
-            w_pred = np.concatenate([u2, [sp.value]])
-            got = c2.correct(doubled.with_ref(u2, p_sp), w_pred, t)
-            if got is None:
+            switched = period_doubled_branch(cont, sp)
+            if switched is None:
                 report.say(f"branch switching at the period doubling {vary} = {sp.value:.6g} "
                            "did not converge", echo)
                 continue
-            w = got[0]
-            c2 = Continuation(doubled, c2.params(w[-1]), k, (lo, hi),
-                              replace(settings, detect_after=1))
-            pending.append((c2, w[:-1], f"period doubling at {vary} = {sp.value:.6g}", 1.0, t))
+            c2, u2, t = switched
+            pending.append((c2, u2, f"period doubling at {vary} = {sp.value:.6g}", 1.0, t))
     return report
