@@ -5,7 +5,7 @@
    done (a 5 x 5 map, so that the start-up and not the map dominates);
 2. a 64 x 64 (A, B) map at the paper preset (rtol 1e-3, atol 1e-6), sigma = 8, r = 15,
    t_end = 2000, in the real browser: from loading the page to the status saying "done", and the
-   first coarse pass (16 x 16) as the server's status line reports it; plus the same map
+   first coarse pass (``refine.COARSE`` per axis: 8 x 8) as the server's status line reports it; plus the same map
    computed by the app's job alone (``MapJob``, no server) for the engine's share;
 3. click to drawn trajectory: Playwright clicks cells of the finished map and waits until the
    orbit panel shows the new cell (the server's computation time is printed beside it).
@@ -150,7 +150,7 @@ def main() -> None:
             rows.append(("click while the map is computing: click to drawn orbit", f"{t_busy:.2f} s",
                          "page responsive", "map still computing after it: " + str(still)
                          + ", server " + re.search(r"computed in ([\d.]+) s", busy).group(1) + " s"))
-            rows.append(("first coarse pass (16 x 16), server status", f"{m.group(2)} s" if m else "?",
+            rows.append(("first coarse pass (8 x 8), server status", f"{m.group(2)} s" if m else "?",
                          "<= 1 s", ""))
             times = []
             for k in range(args.clicks):

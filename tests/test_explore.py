@@ -59,11 +59,13 @@ def test_sweep_command_is_the_same_sweep():
     vary = [args[i + 1] for i, a in enumerate(args) if a == "--vary"]
     opts = {args[i][2:]: args[i + 1] for i in range(len(args) - 1)
             if args[i].startswith("--") and args[i] != "--vary" and not args[i - 1] == "--vary"}
-    from pilotwave.cli.options import model_spec
+    from pilotwave.cli.options import early_exit_choice, model_spec
 
     model = model_spec(opts["model"], opts.get("wave"), int(opts["modes"]), None)
+    early_exit = early_exit_choice(False if "--no-early-exit" in args else None)
     spec = make_spec(vary, model=model, ic=opts["ic"], t_end=float(opts["t-end"]),
-                     preset=opts["preset"], **{k: float(opts[k]) for k in ("sigma", "r")})
+                     preset=opts["preset"], early_exit=early_exit,
+                     **{k: float(opts[k]) for k in ("sigma", "r")})
     assert spec.to_json() == req.spec().to_json()
 
 
@@ -77,7 +79,7 @@ def test_levels_cover_every_cell_once_coarse_first(shape):
     strides = [s for s, _ in lv]
     assert strides[-1] == 1 and strides == sorted(strides, reverse=True)
     first = lv[0][1]
-    assert first.size <= max(refine.COARSE, 1) ** 2 * 4   # about 16 x 16 first
+    assert first.size <= max(refine.COARSE, 1) ** 2 * 4   # about COARSE x COARSE first
     if max(shape) >= 2 * refine.COARSE:
         assert lv[0][0] > 1
 
@@ -126,7 +128,7 @@ def test_progressive_snapshots_end_in_the_full_grid():
     assert final.finished and final.done.all() and final.stride == 1
     n_done = [n for n, _, _ in snaps]
     assert n_done == sorted(n_done) and n_done[-1] == spec.size
-    # the first complete level is the coarse 16 x 16 grid, drawn over the whole map
+    # a complete coarse level (here the 16 x 16 one) is drawn over the whole map
     first = next(s for s in snaps if s[1] == 2)
     assert first[0] == 16 * 16 and np.isfinite(first[2]).all()
     pts = spec.points((slice(None), slice(None)))

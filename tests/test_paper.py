@@ -120,3 +120,7 @@ def test_store_names_keep_presets_and_durations_apart(tmp_path):
     assert len(names) == 8
     assert store_path(Options(out=tmp_path, quick=True), panel).name == "fig5a-quick.zarr"
     assert store_path(Options(out=tmp_path, preset="paper"), panel).name == "fig5a-full-paper.zarr"
+    # early exit is reproduce's default; a run without it keeps its stores apart
+    assert Options(out=tmp_path).early_exit
+    assert store_path(Options(out=tmp_path, quick=True, early_exit=False),
+                      panel).name == "fig5a-quick-noexit.zarr"

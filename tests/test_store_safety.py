@@ -41,7 +41,8 @@ def one_line_error(rc, err, code=2):
 
 
 def grid_spec():
-    return make_spec(["A=0.5:2:6", "B=1:3:4"], sigma=10, r=10, t_end=50.0)
+    """The sweep of GRID as `pilotwave sweep` runs it (early exit, the CLI's default)."""
+    return make_spec(["A=0.5:2:6", "B=1:3:4"], sigma=10, r=10, t_end=50.0, early_exit=True)
 
 
 @pytest.fixture(scope="module")

@@ -36,8 +36,10 @@ from pilotwave.sweep.store import STORED, stored_dtype
 from storecheck import assert_same_store, snapshot
 
 # 6 x 4 = 24 points in 6 chunks of one row (4 points) each; t_end small: classes do not matter
+# --no-early-exit: the same sweep as the API's make_spec default (the ``reference`` store); the
+# CLI's default, early exit, is checked in test_cli_sweep_early_exit_is_the_default
 GRID = ["--vary", "A=0.5:2:6", "--vary", "B=1:3:4", "--sigma", "10", "--r", "10",
-        "--t-end", "200", "--chunk-size", "4"]
+        "--t-end", "200", "--chunk-size", "4", "--no-early-exit"]
 N_POINTS, N_CHUNKS, CHUNK = 24, 6, 4
 
 
@@ -329,7 +331,8 @@ def test_cli_fixed_values_and_custom_initial_condition(tmp_path, capsys):
     store = tmp_path / "basin.zarr"
     rc, out, err = cli(["sweep", "--vary", "X0=-3:3:5", "--ic", "custom", "--x0", "0.5",
                         "--A", "1", "--B", "5", "--sigma", "10", "--r", "10", "--t-end", "100",
-                        "--no-lyapunov", "--preset", "paper", "--store", store, "--json"], capsys)
+                        "--no-lyapunov", "--preset", "paper", "--no-early-exit", "--store", store,
+                        "--json"], capsys)
     assert rc == 0, err
     ds = open_store(store)
     assert ds.attrs["A"] == 1.0 and ds.attrs["B"] == 5.0 and ds.attrs["x0"] == 0.5
@@ -579,13 +582,22 @@ def test_unwritable_store_or_output_directory_is_one_line_exit_2(tmp_path, capsy
         assert "Traceback" not in err and str(blocker) in err
 
 
-def test_cli_sweep_early_exit(tmp_path, capsys):
-    store = tmp_path / "exit.zarr"
-    rc, out, err = cli(["sweep", "--vary", "A=0.9,1.0", "--B", "5", "--sigma", "8", "--r", "15",
-                        "--early-exit", "--store", store, "--json"], capsys)
+def test_cli_sweep_early_exit_is_the_default(tmp_path, capsys):
+    grid = ["sweep", "--vary", "A=0.9,1.0", "--B", "5", "--sigma", "8", "--r", "15", "--json"]
+    rc, out, err = cli([*grid, "--store", tmp_path / "exit.zarr"], capsys)
     assert rc == 0, err
-    ds = open_store(store)
+    ds = open_store(tmp_path / "exit.zarr")
     assert ds.attrs["early_exit"] == 1 and json.loads(ds.attrs["spec"])["config"]["early_exit"]
     # the back-and-forth walkers of Fig. 3(d) stop early, flagged, with the full run's class
     assert np.all(ds.t_final.values < 2000.0) and np.all(ds.flags.values & 128)
     assert np.all(ds.behavior.values == Behavior.back_and_forth)
+    # --no-early-exit, and --lyapunov all (every exponent measured), integrate to t_end
+    for extra, name in ((["--no-early-exit"], "full.zarr"), (["--lyapunov", "all"], "lyap.zarr")):
+        rc, out, err = cli([*grid, *extra, "--store", tmp_path / name], capsys)
+        assert rc == 0, err
+        full = open_store(tmp_path / name)
+        assert full.attrs["early_exit"] == 0 and np.all(full.t_final.values == 2000.0)
+        assert np.array_equal(full.behavior.values, ds.behavior.values)
+    rc, out, err = cli([*grid, "--early-exit", "--lyapunov", "all", "--store",
+                        tmp_path / "x.zarr"], capsys)
+    assert rc == 2 and "contradicts --lyapunov all" in err and err.count("\n") == 1

@@ -48,7 +48,18 @@ def lyapunov_everywhere(lyapunov: str, no_lyapunov: bool = False) -> bool:
     if no_lyapunov and lyapunov == "all":
         raise ParameterError("--no-lyapunov", True, "contradicts --lyapunov all")
     return lyapunov == "all"
-EarlyExit = Annotated[bool, typer.Option("--early-exit", help="stop trajectories settled on a periodic orbit and complete their features from the orbit (faster; see docs/architecture.md)")]
+EarlyExit = Annotated[Optional[bool], typer.Option("--early-exit/--no-early-exit", show_default=False, help="stop trajectories settled on a periodic orbit and complete their features from the orbit (the default, except with --lyapunov all: no class changed in 14,800 cells of the full-resolution maps, docs/architecture.md); --no-early-exit integrates every trajectory to t_end")]
+
+
+def early_exit_choice(early_exit: Optional[bool], lyapunov_all: bool = False) -> bool:
+    """``--early-exit/--no-early-exit`` as ``RunConfig.early_exit``: on unless the run asks for
+    every trajectory's exponent (an orbit stopped early carries none)."""
+    if early_exit is None:
+        return not lyapunov_all
+    if early_exit and lyapunov_all:
+        raise ParameterError("--early-exit", True, "contradicts --lyapunov all (an orbit "
+                             "stopped early has no Lyapunov exponent); give one of them")
+    return early_exit
 SamplesOut = Annotated[Optional[Path], typer.Option("--out", help="write the samples: .nc, .csv or .zarr")]
 OverwriteOut = Annotated[bool, typer.Option("--overwrite", help="replace an existing --out file (never a sweep store)")]
 TrajectoryPlot = Annotated[Optional[Path], typer.Option("--plot", help="write a space-time + velocity figure (.png, .pdf, .svg)")]

@@ -20,7 +20,7 @@ def reproduce(
     grid: Annotated[Optional[int], typer.Option("--grid", help="cap every axis at N points (tests)")] = None,
     t_end: o.TEnd = T_END,
     preset: o.Preset = PRESET,
-    early_exit: o.EarlyExit = False,
+    early_exit: o.EarlyExit = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="dask address or local:N")] = None,
     report: Annotated[Optional[Path], typer.Option("--report", help="where to write the reproduction report (Markdown) [default: OUT/report.md]")] = None,
     no_report: Annotated[bool, typer.Option("--no-report", help="write no report")] = False,
@@ -34,7 +34,7 @@ def reproduce(
     from ..paper import reproduce as run
 
     summary = run(out, quick=quick, only=only, grid=grid, t_end=t_end, preset=preset,
-                  early_exit=early_exit, scheduler=scheduler, progress=True,
+                  early_exit=o.early_exit_choice(early_exit), scheduler=scheduler, progress=True,
                   report=False if no_report else (report or True))
     if json:
         emit_json(summary)

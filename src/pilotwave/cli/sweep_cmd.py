@@ -34,7 +34,7 @@ def sweep(
     rtol: o.Rtol = None, atol: o.Atol = None, max_step: o.MaxStep = None,
     max_steps: o.MaxSteps = None,
     lyapunov: o.Lyapunov = "needed", no_lyapunov: o.NoLyapunov = False,
-    early_exit: o.EarlyExit = False,
+    early_exit: o.EarlyExit = None,
     chunk_size: Annotated[Optional[int], typer.Option("--chunk-size", help="Points per chunk (default 1024; a resumed store keeps its own).")] = None,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="local:N (a LocalCluster of N processes) or a dask address tcp://HOST:PORT; default: this machine's cores.")] = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a pilotwave store that holds another sweep (never anything else).")] = False,
@@ -68,7 +68,8 @@ def sweep(
                      perturbation=perturbation, t_end=t_end, window=window, dt_out=dt_out,
                      preset=preset, rtol=rtol, atol=atol, max_step=max_step, max_steps=max_steps,
                      lyapunov=o.lyapunov_everywhere(lyapunov, no_lyapunov),
-                     early_exit=early_exit)
+                     early_exit=o.early_exit_choice(
+                         early_exit, o.lyapunov_everywhere(lyapunov, no_lyapunov)))
     if worker_timeout is not None:
         check_range("worker-timeout", worker_timeout, gt=0.0)
     cluster = ClusterOptions(tls_ca_file, tls_cert, tls_key, worker_timeout)

@@ -52,8 +52,8 @@ def run_options(config: RunConfig, *, sweep: bool) -> list[str]:
         args += ["--max-step", repr(s.max_step)]
     if not config.lyapunov:
         args.append("--no-lyapunov")
-    if sweep and config.early_exit:
-        args.append("--early-exit")
+    if sweep and not config.early_exit:   # `pilotwave sweep` stops settled orbits by default
+        args.append("--no-early-exit")
     return args
 
 

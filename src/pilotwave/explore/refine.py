@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-COARSE = 16   # cells per axis of the first pass
+COARSE = 8    # cells per axis of the first pass (a picture within ~1 s; 16 took 3-4 s)
 
 
 def first_stride(shape: tuple[int, ...], coarse: int = COARSE) -> int:

@@ -68,7 +68,8 @@ class MapRequest:
     def spec(self) -> SweepSpec:
         """The sweep of this map (dimensions (x, y); raises ``ParameterError``)."""
         return make_spec([self.x.vary(), self.y.vary()], model=self.model, ic=self.ic,
-                         t_end=self.t_end, preset=self.preset, **dict(self.fixed))
+                         t_end=self.t_end, preset=self.preset, early_exit=True,
+                         **dict(self.fixed))   # as `pilotwave sweep` does by default
 
     def sweep_command(self, store: str = "explore.zarr") -> str:
         """The `pilotwave sweep` command that computes this map into ``store``."""

@@ -50,7 +50,8 @@ def warm_up() -> None:
 
     with GATE.background():   # the map's kernel, then the one of a clicked cell's samples
         evaluate_points({"A": np.array([1.0]), "B": np.array([5.0]), "sigma": np.array([8.0]),
-                         "r": np.array([15.0])}, RunConfig(t_end=1.0, dt_out=0.01))
+                         "r": np.array([15.0])}, RunConfig(t_end=1.0, dt_out=0.01),
+                        kernel="lanes")   # a map's kernel (one point alone would run "rows")
         trajectory(Params(8.0, 15.0, 1.0, 5.0), t_end=1.0, dt_out=0.01)
 
 

@@ -235,7 +235,7 @@ BUILDERS = {"fig1": build_fig1, "fig2": build_fig2, "fig3": build_maps_and_traje
 def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = None,
               grid: int | None = None, t_end: float = T_END, preset: str = PRESET,
               scheduler: str | None = None, progress: bool = True,
-              report: str | Path | bool | None = True, early_exit: bool = False) -> dict[str, object]:
+              report: str | Path | bool | None = True, early_exit: bool = True) -> dict[str, object]:
     """Draw the paper's figures (``only``: a subset, e.g. ["fig5"]) into ``out`` and write the
     report on them (``report``: True for ``out/report.md``, a path, or False/None for none).
     ``progress``: a line on stderr as each store starts and ends and while kernels compile,

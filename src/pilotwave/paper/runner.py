@@ -39,7 +39,7 @@ class Options:
     grid: int | None = None          # cap every axis at this many points (tests)
     t_end: float = T_END
     preset: str = PRESET
-    early_exit: bool = False
+    early_exit: bool = True           # the default of `reproduce` (docs/architecture.md)
     scheduler: str | None = None
     progress: bool = True
     chunk_size: int | None = None
@@ -66,8 +66,8 @@ def store_path(opts: Options, panel: MapPanel) -> Path:
         tag += f"-{opts.preset}"
     if opts.t_end != T_END:
         tag += f"-t{opts.t_end:g}"
-    if opts.early_exit:
-        tag += "-exit"
+    if not opts.early_exit:   # the default (early exit on) keeps the plain name
+        tag += "-noexit"
     return opts.out / STORE_DIR / f"{panel.store_name}-{tag}.zarr"
 
 
