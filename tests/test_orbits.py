@@ -315,3 +315,25 @@ def test_plot_overlay_draws_a_curve_store_on_a_map_and_refuses_other_stores(caps
     assert rc == 0 and png.stat().st_size > 0, err
     rc, out, err = cli(["plot", sweep, "--out", png, "--overlay", sweep], capsys)
     assert rc == 2 and err.count("\n") == 1 and "branch store" in err
+
+
+def test_runaway_orbit_continued_in_B_stays_an_orbit_of_a_long_simulation():
+    """Continuation in B moves the shift 2 pi n / B with B (differentiated exactly): the last
+    point of a short branch of the runaway orbit of Fig. 3(e) is, by an independent scipy run
+    from its start, periodic modulo n wavelengths of the new B with the branch's period."""
+    prm = Params(20.0, 15.0, 1.0, 5.0)
+    orbit = find_periodic(prm, "stationary")
+    assert orbit.converged and orbit.n_shift != 0
+    prob = OrbitProblem(FULL, orbit.n_shift, orbit.segments)
+    cont = Continuation(prob, FULL.pack(prm), param_index("B"), (4.9, 5.2), Settings(max_points=8))
+    points, specials, reason = cont.run(orbit.u, 1.0, BranchSink())
+    B = np.array([p.w[-1] for p in points])
+    assert B.max() > 5.02 and all(p.residual < 1e-8 and p.floquet.trivial_ok for p in points)
+    last = points[int(np.argmax(B))]
+    ys, T = prob.split(last.w[:-1])
+    Bl = float(last.w[-1])
+    t, Y = section_returns("full", (20.0, 15.0, 1.0, Bl), ys[0], 100 * T)
+    n_per = int(np.sum(t < T * (1 - 1e-9)))          # maxima of X within one period
+    T_sim, n_sim = period_from_returns(t, Y, Bl, n_per)
+    assert n_sim == orbit.n_shift
+    assert abs(T_sim - T) < 1e-8
