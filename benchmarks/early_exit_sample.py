@@ -68,12 +68,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path)
     a = ap.parse_args(argv)
     results = []
+    seen: set[str] = set()
     for name, fig in FIGURES.items():
         if a.only and name not in a.only:
             continue
         for panel in fig.panels:
-            if not isinstance(panel, MapPanel):
-                continue
+            if not isinstance(panel, MapPanel) or panel.store_name in seen:
+                continue   # Fig. 7(a, b) share one store: sampled once
+            seen.add(panel.store_name)
             r = sample_panel(panel, a.fraction, a.seed)
             results.append(r)
             s = r["seconds"]

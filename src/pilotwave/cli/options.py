@@ -48,7 +48,7 @@ def lyapunov_everywhere(lyapunov: str, no_lyapunov: bool = False) -> bool:
     if no_lyapunov and lyapunov == "all":
         raise ParameterError("--no-lyapunov", True, "contradicts --lyapunov all")
     return lyapunov == "all"
-EarlyExit = Annotated[Optional[bool], typer.Option("--early-exit/--no-early-exit", show_default=False, help="stop trajectories settled on a periodic orbit and complete their features from the orbit (the default, except with --lyapunov all: no class changed in 14,800 cells of the full-resolution maps, docs/architecture.md); --no-early-exit integrates every trajectory to t_end")]
+EarlyExit = Annotated[Optional[bool], typer.Option("--early-exit/--no-early-exit", show_default=False, help="stop trajectories settled on a periodic orbit and complete their features from the orbit (the default, except with --lyapunov all: no class changed in 14,000 cells sampled from the full-resolution maps, docs/architecture.md); --no-early-exit integrates every trajectory to t_end")]
 
 
 def early_exit_choice(early_exit: Optional[bool], lyapunov_all: bool = False) -> bool:
