@@ -27,7 +27,7 @@ def plot(
     several stores, their maps side by side (one row per --kind)."""
     # imported here, not at the top: `pilotwave --help` and the other commands do not load this work
     # (numpy/xarray/matplotlib)
-    from ..plot import map_figure, save
+    from ..plot import save
     from ..sweep.access import open_sweep_store  # inside: xarray and zarr are slow to import
 
     kinds = [SPELLINGS.get(k, k) for k in (kind or ["behavior"])]
@@ -40,9 +40,18 @@ def plot(
         datasets.append(open_sweep_store(store))
         warn_unfinished(store, datasets[-1])
     if len(stores) > 1 or len(kinds) > 1:
-        _plot_side_by_side(stores, datasets, kinds, out, normalise, overlay)
-        return
-    ds, store, kind = datasets[0], stores[0], kinds[0]
+        fig = _side_by_side_figure(stores, datasets, kinds, normalise, overlay)
+    else:
+        fig = _one_store_figure(stores[0], datasets[0], kinds[0], normalise, overlay)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save(fig, out)
+    typer.echo(str(out))
+
+
+def _one_store_figure(store: Path, ds, kind: str, normalise: bool,
+                      overlay: Optional[list[Path]]):
+    from ..plot import map_figure
+
     try:
         fig = map_figure(ds, kind=kind, **({"normalise": True} if normalise else {}))
     except ValueError as exc:
@@ -52,26 +61,20 @@ def plot(
 
         for path in overlay:
             overlay_branches(fig.axes[0], path, *map_axes(ds))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    save(fig, out)
-    typer.echo(str(out))
+    return fig
 
 
-def _plot_side_by_side(stores: list[Path], datasets: list, kinds: list[str], out: Path,
-                       normalise: bool, overlay: Optional[list[Path]]) -> None:
-    from ..plot import save
+def _side_by_side_figure(stores: list[Path], datasets: list, kinds: list[str], normalise: bool,
+                         overlay: Optional[list[Path]]):
     from ..plot.compare import compare_figure
 
     if overlay:
         raise ParameterError("overlay", [str(p) for p in overlay],
                              "draws on one map: give one store and one --kind")
     try:
-        fig = compare_figure(datasets, kinds, normalise=normalise)
+        return compare_figure(datasets, kinds, normalise=normalise)
     except ValueError as exc:
         raise ParameterError("store", " ".join(map(str, stores)), str(exc)) from None
-    out.parent.mkdir(parents=True, exist_ok=True)
-    save(fig, out)
-    typer.echo(str(out))
 
 
 def map_axes(ds) -> tuple[str, str]:

@@ -46,7 +46,7 @@ def _column_title(ds: xr.Dataset, axes: tuple[str, str]) -> str:
     """The model on the first line (eq. (3) named too: the columns differ by it), the fixed
     parameters and start below."""
     label = model_label(str(ds.attrs.get("model", "full"))) or "eq. (3)"
-    return f"{label}\n{fixed_text(ds.assign_attrs(model='full'), axes)}"
+    return f"{label}\n{fixed_text(ds, axes, model=False)}"
 
 
 def _speed_reference(datasets: Sequence[xr.Dataset]) -> xr.Dataset:

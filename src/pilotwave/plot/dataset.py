@@ -124,8 +124,8 @@ def edges(c: np.ndarray, name: str | None = None) -> np.ndarray:
     return e
 
 
-def fixed_text(ds: xr.Dataset, axes: tuple[str, ...]) -> str:
-    """Title: the fixed parameters, the model and the initial condition."""
+def fixed_text(ds: xr.Dataset, axes: tuple[str, ...], model: bool = True) -> str:
+    """Title: the fixed parameters, the initial condition and (``model``) the model."""
     vals = {n: value(ds, n) for n in SWEPT if n not in axes}
     text = param_text({k: v for k, v in vals.items() if v is not None},
                       names=("A", "B", "sigma", "r", "x0", "X0"))
@@ -133,7 +133,7 @@ def fixed_text(ds: xr.Dataset, axes: tuple[str, ...]) -> str:
     parts = [text] if text else []
     if ic:
         parts.append(f"IC {ic}")
-    label = model_label(str(ds.attrs.get("model", "full")))
+    label = model_label(str(ds.attrs.get("model", "full"))) if model else ""
     if label:
         parts.append(label)
     return "; ".join(parts)
@@ -141,28 +141,27 @@ def fixed_text(ds: xr.Dataset, axes: tuple[str, ...]) -> str:
 
 def model_label(name: str) -> str:
     """A short title for a model name: '' for eq. (3) (the default), 'low-memory model', the
-    wave form of a multi-mode model in mathtext, plus the disorder if any."""
-    base, _, disorder = name.partition("+disorder[")
-    if base == "full":
+    wave form of a multi-mode model in mathtext, plus the disorder if any (read from the model
+    the name rebuilds, not from the string)."""
+    model = model_of(name)
+    base = getattr(model, "base", None) or model    # a DisorderedModel carries its clean model
+    spec = getattr(base, "spectrum", None)
+    wave = getattr(spec, "wave", "")
+    if base.name == "full":
         text = ""
-    elif base == "lowmemory":
+    elif base.name == "lowmemory":
         text = "low-memory model"
+    elif wave == "sin":
+        text = r"$W = \cos x$"
+    elif wave == "bessel":
+        text = rf"$W = J_0(x)$, {spec.modes} modes"
+    elif wave == "bessel-gauss":
+        text = (rf"$W = J_0(x)\,e^{{-(x/\delta)^2}}$, $\delta = {spec.decay / math.pi:.3g}\pi$"
+                f", {spec.modes} modes")
     else:
-        spec = getattr(model_of(base), "spectrum", None)
-        wave = getattr(spec, "wave", "")
-        if wave == "sin":
-            text = r"$W = \cos x$"
-        elif wave == "bessel":
-            text = rf"$W = J_0(x)$, {spec.modes} modes"
-        elif wave == "bessel-gauss":
-            text = (rf"$W = J_0(x)\,e^{{-(x/\delta)^2}}$, $\delta = {spec.decay / math.pi:.3g}\pi$"
-                    f", {spec.modes} modes")
-        else:
-            text = base
-    if disorder:
-        fields = dict(f.split("=", 1) for f in disorder.rstrip("]").split(",") if "=" in f)
-        extra = (f"{fields.get('kind', '')} disorder S = {fields.get('strength', '?')}, "
-                 f"seed {fields.get('seed', '?')}")
+        text = base.name
+    if base is not model:
+        extra = f"{model.kind} disorder S = {model.strength:g}, seed {model.seed}"
         text = f"{text}, {extra}" if text else extra
     return text
 

@@ -31,8 +31,8 @@ def trough_r_scale(ds: xr.Dataset) -> float | None:
     name = str(ds.attrs.get("model", "full"))
     if name == "full":
         return 1.0
-    if not name.startswith("multimode") or "+disorder[" in name:
-        return None
+    # a multi-mode model has a spectrum; the low-memory model (eq. A1) and disordered models
+    # (their ``base`` carries it, the model itself does not) have none
     spectrum = getattr(model_of(name), "spectrum", None)
     kappa = float(spectrum.curvature()) if spectrum is not None else math.nan
     return kappa if math.isfinite(kappa) and kappa > 0.0 else None
@@ -48,8 +48,7 @@ def shows_stability_curve(ds: xr.Dataset) -> bool:
 
 
 def stability_label(ds: xr.Dataset) -> str:
-    return ("linear stability, $r = r_c$" if trough_r_scale(ds) == 1.0 and
-            str(ds.attrs.get("model", "full")) == "full"
+    return ("linear stability, $r = r_c$" if str(ds.attrs.get("model", "full")) == "full"
             else r"linear stability, $r_{\mathrm{eff}} = r_c$")
 
 
