@@ -10,7 +10,6 @@ disappears (a fold) or loses stability, so the class changes there.
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
@@ -18,7 +17,7 @@ import numpy as np
 from ..analysis import RunConfig, evaluate_points
 from ..errors import ParameterError
 from ..model import Params
-from .shooting import param_index
+from .shooting import param_index, reduced
 
 # a following start is already on (or near) the attractor: a shorter run than the paper's
 # t_end = 2000 classifies it, the early exit ends it once it repeats
@@ -48,16 +47,6 @@ def following_transect(params: Params, vary: str, values: Sequence[float], y0: n
     result = {k: np.array([row[k] for row in rows]) for k in OUTPUTS}
     result["value"] = values
     return result
-
-
-def reduced(state: np.ndarray, B: float) -> np.ndarray:
-    """``state`` with x taken modulo the potential's period 2 pi / B (eqs. 3 and 7-8 are
-    invariant under that shift; a runaway walker's x would otherwise grow point by point)."""
-    y = np.array(state, dtype=float)
-    if B > 0.0:
-        wl = 2.0 * math.pi / B
-        y[0] -= wl * math.floor(y[0] / wl)
-    return y
 
 
 __all__ = ["FOLLOWING_CONFIG", "following_transect"]

@@ -15,7 +15,7 @@ from ..model import InitialCondition, Model, Params
 from ..simulation import trajectory
 from .floquet import Floquet, floquet
 from .flow import flow
-from .shooting import NewtonResult, OrbitProblem, newton, params_of, resolve_model
+from .shooting import NewtonResult, OrbitProblem, newton, params_of, reduced, resolve_model
 
 N_SAMPLES = 2001
 COLLAPSE_AMPLITUDE = 1e-7   # an 'orbit' whose velocity varies less than this is a rest point
@@ -107,9 +107,7 @@ def seed_from_trajectory(params: Params, ic: str | InitialCondition = "stationar
     K = tr.maxima.shape[0]
     last = tr.maxima[(n_max - 1) % K]
     n = int(round(shift / wl)) if math.isfinite(wl) else 0
-    y0 = last[1:].copy()
-    if math.isfinite(wl):  # the equations are invariant under x -> x + 2 pi/B: keep x small
-        y0[0] -= wl * math.floor(y0[0] / wl)
+    y0 = reduced(last[1:], params.B)   # invariant under x -> x + 2 pi/B: keep x small
     return OrbitGuess(y0=y0, period=float(T), n_shift=n,
                       source=f"trajectory from {as_name(ic)}, t_end {t_end:g}")
 

@@ -23,6 +23,16 @@ PARAMETERS = ("sigma", "r", "A", "B")  # order of Model.pack for the paper's mod
 FD_STEP = 1e-6                          # relative step of the parameter difference
 
 
+def reduced(state: np.ndarray, B: float) -> np.ndarray:
+    """``state`` with x taken modulo the potential's period 2 pi / B (eqs. 3 and 7-8 are
+    invariant under that shift; a runaway walker's x would otherwise grow point by point)."""
+    y = np.array(state, dtype=float)
+    if B > 0.0:
+        wl = 2.0 * math.pi / B
+        y[0] -= wl * math.floor(y[0] / wl)
+    return y
+
+
 def param_index(name: str) -> int:
     if name not in PARAMETERS:
         raise ParameterError("vary", name, f"must be one of {', '.join(PARAMETERS)}")
