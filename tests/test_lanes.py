@@ -184,3 +184,44 @@ def test_kernel_choice_errors():
         integrate_batch(model.rhs, model.jvp, Y, P, np.ones(2), tuple(OPTS), F, R)
     with pytest.raises(ValueError, match="lanes"):
         LN.lane_token(0)
+
+
+def test_lane_extremum_pretest_is_the_root_search_of_the_scalar_code():
+    """``features.slope_has_roots`` (the lane kernel's test of whether a step holds an extremum
+    of X, so needs the scalar ``record_events``) must say True exactly when ``slope_roots``
+    finds a root: a False where a root exists would drop an extremum from the lane kernel's
+    features. Random continuous extensions of every scale, with the slope's zeros placed on and
+    near the sub-interval ends and coefficients down to round-off, on the whole step and on
+    the part before the window."""
+    from pilotwave.solvers import features as FT
+
+    @numba.njit
+    def both(R, lo, hi):
+        roots = np.empty(6)
+        signs = np.empty(6)
+        out = np.empty((R.shape[0], 2), np.int64)
+        for k in range(R.shape[0]):
+            r = R[k]
+            out[k, 0] = FT.slope_roots(r, lo[k], hi[k], roots, signs, 0)
+            out[k, 1] = FT.slope_has_roots(r[1, 1], r[2, 1], r[3, 1], r[4, 1], lo[k], hi[k])
+        return out
+
+    rng = np.random.default_rng(7)
+    m = 200_000
+    R = rng.standard_normal((m, 5, 4)) * 10.0 ** rng.uniform(-17, 2, (m, 1, 1))
+    # slopes that vanish at a sampled point (theta = 1/3, 2/3, 1) or at the start: exact zeros
+    # of the sign test, the cases where "<=" and "<" differ
+    zero_at = rng.choice([0.0, 1 / 3, 2 / 3, 1.0], m)
+    tweak = rng.random(m) < 0.3
+    th = zero_at[tweak]
+    r = R[tweak]
+    r[:, 1, 1] -= (r[:, 1, 1] + r[:, 2, 1] * (1 - 2 * th) + r[:, 3, 1] * th * (2 - 3 * th)
+                   + r[:, 4, 1] * th * (2 - 6 * th + 4 * th * th))
+    R[tweak] = r
+    R[rng.random(m) < 0.05, 3:, 1] = 0.0        # quadratic and linear slopes
+    lo = np.zeros(m)
+    hi = np.where(rng.random(m) < 0.5, 1.0, rng.random(m))
+    out = both(R, lo, hi)
+    found = out[:, 0] > 0
+    assert found.mean() > 0.2 and (~found).mean() > 0.2      # both outcomes are exercised
+    np.testing.assert_array_equal(out[:, 1] != 0, found)

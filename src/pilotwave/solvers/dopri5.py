@@ -310,7 +310,7 @@ def integrate_kernel(rhs, jvp, y, p, h_max, opts, samples, FEATS, RINGS, j, wave
     for i in range(n):
         z[i] = y[i]
         zv[i] = 1.0 / math.sqrt(n)
-    acc = np.empty((1, F.N_ACC))
+    acc = np.empty((F.N_ACC, 1))
     F.features_start(acc, 0, FEATS, j, RINGS, samples, y, opts)
     roots = np.empty(6)         # slope roots of X in a step: [0, 3) window part, [3, 6) before
     signs = np.empty(6)
@@ -444,9 +444,9 @@ def integrate_kernel(rhs, jvp, y, p, h_max, opts, samples, FEATS, RINGS, j, wave
 
     for i in range(n):
         y[i] = z[i]
-    acc[0, F.ACC_LYAP_SUM] = lyap_sum
-    acc[0, F.ACC_LYAP_TIME] = lyap_time
-    acc[0, F.ACC_TANGENT_OK] = 1.0 if tangent_ok else 0.0
+    acc[F.ACC_LYAP_SUM, 0] = lyap_sum
+    acc[F.ACC_LYAP_TIME, 0] = lyap_time
+    acc[F.ACC_TANGENT_OK, 0] = 1.0 if tangent_ok else 0.0
     F.features_finish(acc, dring, 0, FEATS, j, RINGS, z[0], status, accepted, rejected, t, opts)
     return status
 

@@ -8,9 +8,12 @@ same functions here, so every feature is computed by one piece of code:
   ``ACC_*`` below: running extrema, sums, counters and the early exit's state) and takes the
   sample at t = 0;
 * ``record_step`` takes one accepted step, given the continuous extension ``rc`` (5 x n
-  coefficients) of the state on [t, t_new]: uniform samples, displacement checkpoints, the
-  window start, step-end and interior extrema of X, the ring of maxima and the period test of
-  the early exit; it returns True when the trajectory has settled and may stop;
+  coefficients) of the state on [t, t_new]: uniform samples (``record_samples``), then
+  displacement checkpoints, the window start, step-end and interior extrema of X, the ring of
+  maxima and the period test of the early exit (``record_events``); it returns True when the
+  trajectory has settled and may stop. The lane kernel runs the pointwise parts of both
+  (``take_sample``, ``step_end_extrema``, and ``needs_events``, which says when a step needs
+  ``record_events`` at all) across its lanes;
 * ``tangent_growth`` is the Lyapunov bookkeeping of a step (pointwise, so the lane kernel
   evaluates it across lanes);
 * ``features_finish`` writes the feature vector (``layout``), completing the window from the
@@ -30,7 +33,8 @@ from . import layout as L
 from ..numerics.explog import log
 from ..numerics.jit import inlined
 
-# Indices of the accumulator vector (integers are stored exactly as float64).
+# Rows of the accumulator acc[:, a] (integers are stored exactly as float64; the lane kernel keeps
+# it in rows of its buffer, so acc[c, l] for lanes l = 0..L-1 is contiguous).
 ACC_I_OUT = 0          # next uniform sample index
 ACC_N_GRID = 1         # number of uniform samples on [0, t_end]
 ACC_I_CK = 2           # next displacement checkpoint, at time ACC_T_CK
@@ -66,17 +70,29 @@ ACC_TANGENT_OK = 31    # 0 once the tangent vector stopped being finite (no expo
 N_ACC = 32
 
 @inlined
-def dense_value(r, th, i):
-    """Component ``i`` of the continuous extension at theta in [0, 1]."""
+def dense_at(c0, c1, c2, c3, c4, th):
+    """The continuous extension with coefficients c0..c4 (one component) at theta in [0, 1]."""
     th1 = 1.0 - th
-    return r[0, i] + th * (r[1, i] + th1 * (r[2, i] + th * (r[3, i] + th1 * r[4, i])))
+    return c0 + th * (c1 + th1 * (c2 + th * (c3 + th1 * c4)))
+
+
+@inlined
+def dense_value(r, th, i):
+    """Component ``i`` of the continuous extension ``r`` (5 x n) at theta in [0, 1]."""
+    return dense_at(r[0, i], r[1, i], r[2, i], r[3, i], r[4, i], th)
+
+
+@inlined
+def slope_at(r1, r2, r3, r4, th):
+    """d/dtheta of the continuous extension with coefficients r0..r4 (one component)."""
+    return (r1 + r2 * (1.0 - 2.0 * th) + r3 * th * (2.0 - 3.0 * th)
+            + r4 * th * (2.0 - 6.0 * th + 4.0 * th * th))
 
 
 @inlined
 def dense_slope(r, th, i):
     """d/dtheta of component ``i`` of the continuous extension (times h: h * dy/dt)."""
-    return (r[1, i] + r[2, i] * (1.0 - 2.0 * th) + r[3, i] * th * (2.0 - 3.0 * th)
-            + r[4, i] * th * (2.0 - 6.0 * th + 4.0 * th * th))
+    return slope_at(r[1, i], r[2, i], r[3, i], r[4, i], th)
 
 
 @inlined
@@ -86,8 +102,9 @@ def dense_curvature(r, th, i):
 
 
 @inlined
-def slope_may_vanish(r, i):
-    """False when the slope of component ``i`` provably keeps one sign on theta in [0, 1].
+def slope_may_vanish_at(r1, r2, r3, r4):
+    """False when the slope of a component with continuous-extension coefficients r0..r4
+    provably keeps one sign on theta in [0, 1].
 
     The slope is c0 + c1 th + c2 th^2 + c3 th^3 with c0 = r1 + r2, c1 = 2 (r3 + r4 - r2),
     c2 = -3 r3 - 6 r4, c3 = 4 r4, so |slope(th) - c0| <= |c1| + |c2| + |c3| on [0, 1]. The
@@ -95,13 +112,15 @@ def slope_may_vanish(r, i):
     those magnitudes), so when this returns False the sign test below cannot find a sign
     change either: skipping it never changes the result.
     """
-    r1 = r[1, i]
-    r2 = r[2, i]
-    r3 = r[3, i]
-    r4 = r[4, i]
     bound = (abs(2.0 * (r3 + r4 - r2)) + abs(3.0 * r3 + 6.0 * r4) + abs(4.0 * r4)
              + 1e-12 * (abs(r1) + abs(r2) + abs(r3) + abs(r4)))
     return not abs(r1 + r2) > bound
+
+
+@inlined
+def slope_may_vanish(r, i):
+    """``slope_may_vanish_at`` of component ``i`` of the continuous extension ``r``."""
+    return slope_may_vanish_at(r[1, i], r[2, i], r[3, i], r[4, i])
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -129,6 +148,27 @@ def slope_root(r, lo, hi, i):
 
 
 @inlined
+def changes_sign(sa, sb):
+    """Whether the slope changes sign from ``sa`` to ``sb`` (the test of ``slope_roots``)."""
+    return ((sa > 0.0) & (sb <= 0.0)) | ((sa < 0.0) & (sb >= 0.0))
+
+
+@inlined
+def slope_has_roots(r1, r2, r3, r4, lo, hi):
+    """Whether ``slope_roots`` on [lo, hi] finds a root, for X's coefficients r1..r4: its
+    pre-test and its sign tests, expression for expression, without refining (pointwise and
+    branch-free, so the lane kernel evaluates it across lanes)."""
+    may = slope_may_vanish_at(r1, r2, r3, r4)
+    sa = slope_at(r1, r2, r3, r4, lo)
+    found = False
+    for q in range(1, 4):
+        sb = slope_at(r1, r2, r3, r4, lo + (hi - lo) * q / 3.0)
+        found = found | changes_sign(sa, sb)
+        sa = sb
+    return may & found
+
+
+@inlined
 def slope_roots(r, lo, hi, roots, signs, o):
     """Roots of the slope of X (component 1) on [lo, hi]: sign changes on three
     sub-intervals, each refined by ``slope_root``; ``signs`` holds the slope's sign before the
@@ -140,7 +180,7 @@ def slope_roots(r, lo, hi, roots, signs, o):
     for q in range(1, 4 if slope_may_vanish(r, 1) else 1):
         b = lo + (hi - lo) * q / 3.0
         sb = dense_slope(r, b, 1)
-        if (sa > 0.0 and sb <= 0.0) or (sa < 0.0 and sb >= 0.0):
+        if changes_sign(sa, sb):
             roots[o + cnt] = slope_root(r, a, b, 1)
             signs[o + cnt] = sa
             cnt += 1
@@ -276,7 +316,8 @@ def fill_ring(RINGS, j, n_max, DR, d, nd):
 
 @nb.njit(cache=True, error_model="numpy")
 def features_start(acc, a, FEATS, j, RINGS, samples, y, opts):
-    """Reset the accumulator ``acc[a]``, the feature vector ``FEATS[j]`` and the ring of maxima
+    """Reset the accumulator ``acc[:, a]`` (rows ``ACC_*``, one column per trajectory in
+    flight), the feature vector ``FEATS[j]`` and the ring of maxima
     ``RINGS[j]`` of a trajectory starting at ``y`` (t = 0), and take the sample at t = 0 (into
     ``samples`` when it has rows); ``opts`` is the ``options.KernelOptions`` record. (Rows are
     addressed by index, not passed as views: a view costs two atomic reference-count updates,
@@ -292,109 +333,190 @@ def features_start(acc, a, FEATS, j, RINGS, samples, y, opts):
     if RINGS.shape[1] > 0:
         RINGS[j, :, :] = np.nan
     for c in range(N_ACC):
-        acc[a, c] = 0.0
-    acc[a, ACC_T_CK] = math.ldexp(t_end, 1 - L.N_CHECKPOINTS)
-    acc[a, ACC_X_START] = y[0]
-    acc[a, ACC_X_W] = y[0]
-    acc[a, ACC_XMIN] = np.inf
-    acc[a, ACC_XMAX] = -np.inf
-    acc[a, ACC_VMIN] = np.inf
-    acc[a, ACC_VMAX] = -np.inf
-    acc[a, ACC_ND_BIG] = -EXIT_RING
-    acc[a, ACC_C_VMIN] = np.inf
-    acc[a, ACC_C_VMAX] = -np.inf
-    acc[a, ACC_C_XMIN] = np.inf
-    acc[a, ACC_C_XMAX] = -np.inf
-    acc[a, ACC_TANGENT_OK] = 1.0
+        acc[c, a] = 0.0
+    acc[ACC_T_CK, a] = math.ldexp(t_end, 1 - L.N_CHECKPOINTS)
+    acc[ACC_X_START, a] = y[0]
+    acc[ACC_X_W, a] = y[0]
+    acc[ACC_XMIN, a] = np.inf
+    acc[ACC_XMAX, a] = -np.inf
+    acc[ACC_VMIN, a] = np.inf
+    acc[ACC_VMAX, a] = -np.inf
+    acc[ACC_ND_BIG, a] = -EXIT_RING
+    acc[ACC_C_VMIN, a] = np.inf
+    acc[ACC_C_VMAX, a] = -np.inf
+    acc[ACC_C_XMIN, a] = np.inf
+    acc[ACC_C_XMAX, a] = -np.inf
+    acc[ACC_TANGENT_OK, a] = 1.0
     if t_window <= 0.0:
-        acc[a, ACC_XMIN] = acc[a, ACC_XMAX] = y[0]
-        acc[a, ACC_VMIN] = acc[a, ACC_VMAX] = y[1]
-        acc[a, ACC_EARLY] = abs(y[1])
+        acc[ACC_XMIN, a] = acc[ACC_XMAX, a] = y[0]
+        acc[ACC_VMIN, a] = acc[ACC_VMAX, a] = y[1]
+        acc[ACC_EARLY, a] = abs(y[1])
     n_grid = int(math.floor(t_end / dt_out * (1.0 + 1e-12))) + 1 if dt_out > 0.0 else 0
-    acc[a, ACC_N_GRID] = n_grid
+    acc[ACC_N_GRID, a] = n_grid
     if n_grid > 0:
         if samples.shape[0] > 0:
             for i in range(y.shape[0]):
                 samples[0, i] = y[i]
-        acc[a, ACC_SUM_RUN] += y[1]
-        acc[a, ACC_CNT_RUN] += 1
+        acc[ACC_SUM_RUN, a] += y[1]
+        acc[ACC_CNT_RUN, a] += 1
         if t_window <= 0.0:
-            acc[a, ACC_SUM_WIN] += y[1]
-            acc[a, ACC_CNT_WIN] += 1
-        acc[a, ACC_I_OUT] = 1
+            acc[ACC_SUM_WIN, a] += y[1]
+            acc[ACC_CNT_WIN, a] += 1
+        acc[ACC_I_OUT, a] = 1
+
+
+@inlined
+def sample_theta(ts, t, h):
+    """The step fraction of sample time ``ts`` in the step [t, t + h], clipped to [0, 1]."""
+    th = (ts - t) / h
+    th = 0.0 if th < 0.0 else th
+    return 1.0 if th > 1.0 else th
+
+
+@inlined
+def sample_due(i_out, n_grid, dt_out, t_new):
+    """Whether uniform sample ``i_out`` (of ``n_grid``) falls in the step ending at ``t_new``."""
+    return (i_out < n_grid) & (not i_out * dt_out > t_new)
+
+
+@inlined
+def take_sample(ts, v, xs, t_window, sum_run, cnt_run, sum_win, cnt_win, xmin, xmax):
+    """The sums and window extrema after the uniform sample (X, x) = (v, xs) at time ``ts``
+    (pointwise: the lane kernel takes the samples of all its lanes with it, in lanes)."""
+    win = ts >= t_window
+    return (sum_run + v, cnt_run + 1.0, sum_win + v if win else sum_win,
+            cnt_win + 1.0 if win else cnt_win, min(xmin, xs) if win else xmin,
+            max(xmax, xs) if win else xmax)
+
+
+@inlined
+def record_samples(acc, a, rc, t, t_new, h, opts, samples):
+    """The uniform samples in (t, t_new] of the accepted step [t, t + h] with continuous
+    extension ``rc``: their sums and window extrema into ``acc[:, a]`` (and their states into
+    ``samples`` when it has rows). The first part of ``record_step``."""
+    n = rc.shape[1]
+    n_out = samples.shape[0]
+    n_grid = acc[ACC_N_GRID, a]
+    i_out = acc[ACC_I_OUT, a]
+    sum_run = acc[ACC_SUM_RUN, a]
+    cnt_run = acc[ACC_CNT_RUN, a]
+    sum_win = acc[ACC_SUM_WIN, a]
+    cnt_win = acc[ACC_CNT_WIN, a]
+    xmin = acc[ACC_XMIN, a]
+    xmax = acc[ACC_XMAX, a]
+    while sample_due(i_out, n_grid, opts.dt_out, t_new):
+        ts = i_out * opts.dt_out
+        th = sample_theta(ts, t, h)
+        v = dense_value(rc, th, 1)
+        xs = dense_value(rc, th, 0)
+        if n_out > 0:
+            for i in range(n):
+                samples[int(i_out), i] = dense_value(rc, th, i)
+        sum_run, cnt_run, sum_win, cnt_win, xmin, xmax = take_sample(
+            ts, v, xs, opts.t_window, sum_run, cnt_run, sum_win, cnt_win, xmin, xmax)
+        i_out += 1.0
+    acc[ACC_I_OUT, a] = i_out
+    acc[ACC_SUM_RUN, a] = sum_run
+    acc[ACC_CNT_RUN, a] = cnt_run
+    acc[ACC_SUM_WIN, a] = sum_win
+    acc[ACC_CNT_WIN, a] = cnt_win
+    acc[ACC_XMIN, a] = xmin
+    acc[ACC_XMAX, a] = xmax
 
 
 @inlined
 def record_step(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, samples, FEATS, RINGS, j,
                 roots, signs, wavelength):
     """Record the accepted step from (t, z) to (t_new, ynew) of length h, with continuous
-    extension ``rc``, into the accumulator ``acc[a]``, the features ``FEATS[j]`` and the ring
+    extension ``rc``, into the accumulator ``acc[:, a]``, the features ``FEATS[j]`` and the ring
     ``RINGS[j]``; ``opts`` is the ``options.KernelOptions`` record. ``DR[a]`` (EXIT_RING, n + 1)
     is the early exit's ring of maxima (DR with 0 rows: no early exit); ``roots``/``signs`` (6,)
     are scratch. Returns True when the early exit's confirmation period is complete (the
-    trajectory may stop after this step)."""
+    trajectory may stop after this step). It is ``record_samples`` then ``record_events``."""
+    record_samples(acc, a, rc, t, t_new, h, opts, samples)
+    return record_events(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, FEATS, RINGS, j,
+                         roots, signs, wavelength)
+
+
+@inlined
+def extremum_range(t, h, t_window):
+    """The end (in step fractions, from 0) of the part of the step [t, t + h] that
+    ``record_events`` searches for extrema of X when the window does not start inside it: all
+    of it in the window, up to the window before it (the early exit's search)."""
+    return 1.0 if not t < t_window else min(1.0, (t_window - t) / h)
+
+
+@inlined
+def needs_events(t_ck, i_ck, confirming, t, t_new, t_window, extremum, detect, v_start,
+                 v_new):
+    """Whether ``record_events`` of an accepted step [t, t_new] has more to do than
+    ``step_end_extrema``: a displacement checkpoint (the next at ``t_ck``, index ``i_ck``), the
+    window's start, an extremum of X inside the step (``extremum``: ``slope_has_roots`` on
+    [0, ``extremum_range``]), or the early exit's search before the window (X = v_start, v_new
+    at the step's ends) or its confirmation period (``confirming``; ``detect``: an early exit
+    is on). Pointwise, so the lane kernel evaluates it across lanes; when it is False,
+    ``step_end_extrema`` gives what ``record_events`` would, to the bit."""
+    checkpoint = (t_ck <= t_new) & (i_ck < L.N_CHECKPOINTS)
+    window = (t_new > t_window) & ((t < t_window) | extremum)
+    amplitude = ((abs(v_start) >= 0.1 * EXIT_MIN_AMPLITUDE)
+                 | (abs(v_new) >= 0.1 * EXIT_MIN_AMPLITUDE))
+    search = detect & (confirming | ((t < t_window) & extremum & amplitude))
+    return checkpoint | window | search
+
+
+@inlined
+def step_end_extrema(t_new, t_window, t_half, x_new, v_new, xmin, xmax, vmin, vmax, early,
+                     late):
+    """The window extrema after a step ending at (t_new, x_new, X = v_new) with nothing inside
+    it (pointwise: ``record_events`` does this, and the lane kernel does it in lanes)."""
+    if t_new > t_window:
+        xmin = min(xmin, x_new)
+        xmax = max(xmax, x_new)
+        vmin = min(vmin, v_new)
+        vmax = max(vmax, v_new)
+        if t_new <= t_half:
+            early = max(early, abs(v_new))
+        else:
+            late = max(late, abs(v_new))
+    return xmin, xmax, vmin, vmax, early, late
+
+
+@inlined
+def record_events(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, FEATS, RINGS, j, roots,
+                  signs, wavelength):
+    """Everything of ``record_step`` after the samples: displacement checkpoints, the window
+    start, step-end and interior extrema of X, the ring of maxima and the early exit."""
     t_end = opts.t_end
     t_window = opts.t_window
-    dt_out = opts.dt_out
     n = z.shape[0]
-    n_out = samples.shape[0]
     n_ring = RINGS.shape[1]
     t_half = t_window + 0.5 * (t_end - t_window)
-    # uniform samples in (t, t_new]
-    n_grid = int(acc[a, ACC_N_GRID])
-    i_out = int(acc[a, ACC_I_OUT])
-    xmin = acc[a, ACC_XMIN]
-    xmax = acc[a, ACC_XMAX]
-    vmin = acc[a, ACC_VMIN]
-    vmax = acc[a, ACC_VMAX]
-    while i_out < n_grid:
-        ts = i_out * dt_out
-        if ts > t_new:
-            break
-        th = (ts - t) / h
-        if th < 0.0:
-            th = 0.0
-        if th > 1.0:
-            th = 1.0
-        if n_out > 0:
-            for i in range(n):
-                samples[i_out, i] = dense_value(rc, th, i)
-            v = samples[i_out, 1]
-            xs = samples[i_out, 0]
-        else:
-            v = dense_value(rc, th, 1)
-            xs = dense_value(rc, th, 0)
-        acc[a, ACC_SUM_RUN] += v
-        acc[a, ACC_CNT_RUN] += 1
-        if ts >= t_window:
-            acc[a, ACC_SUM_WIN] += v
-            acc[a, ACC_CNT_WIN] += 1
-            xmin = min(xmin, xs)
-            xmax = max(xmax, xs)
-        i_out += 1
-    acc[a, ACC_I_OUT] = i_out
+    xmin = acc[ACC_XMIN, a]
+    xmax = acc[ACC_XMAX, a]
+    vmin = acc[ACC_VMIN, a]
+    vmax = acc[ACC_VMAX, a]
 
     # displacement checkpoints in (t, t_new]
-    i_ck = int(acc[a, ACC_I_CK])
-    t_ck = acc[a, ACC_T_CK]
+    i_ck = int(acc[ACC_I_CK, a])
+    t_ck = acc[ACC_T_CK, a]
     while t_ck <= t_new and i_ck < L.N_CHECKPOINTS:
         th = min(1.0, max(0.0, (t_ck - t) / h))
-        FEATS[j, L.DISPLACEMENT + i_ck] = dense_value(rc, th, 0) - acc[a, ACC_X_START]
+        FEATS[j, L.DISPLACEMENT + i_ck] = dense_value(rc, th, 0) - acc[ACC_X_START, a]
         i_ck += 1
         t_ck *= 2.0         # exactly layout.checkpoint_time(i_ck, t_end)
-    acc[a, ACC_I_CK] = i_ck
-    acc[a, ACC_T_CK] = t_ck
+    acc[ACC_I_CK, a] = i_ck
+    acc[ACC_T_CK, a] = t_ck
 
     n_win = 0
-    early = acc[a, ACC_EARLY]
-    late = acc[a, ACC_LATE]
+    early = acc[ACC_EARLY, a]
+    late = acc[ACC_LATE, a]
     if t_new > t_window:
         th0 = 0.0
         if t < t_window:
             # the window starts inside this step
             th0 = (t_window - t) / h
             x_w = dense_value(rc, th0, 0)
-            acc[a, ACC_X_W] = x_w
+            acc[ACC_X_W, a] = x_w
             v0 = dense_value(rc, th0, 1)
             xmin = min(xmin, x_w)
             xmax = max(xmax, x_w)
@@ -402,18 +524,12 @@ def record_step(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, samples, FEATS
             vmax = max(vmax, v0)
             if t_window < t_half:
                 early = max(early, abs(v0))
-        xmin = min(xmin, ynew[0])
-        xmax = max(xmax, ynew[0])
-        vmin = min(vmin, ynew[1])
-        vmax = max(vmax, ynew[1])
-        if t_new <= t_half:
-            early = max(early, abs(ynew[1]))
-        else:
-            late = max(late, abs(ynew[1]))
+        xmin, xmax, vmin, vmax, early, late = step_end_extrema(
+            t_new, t_window, t_half, ynew[0], ynew[1], xmin, xmax, vmin, vmax, early, late)
         # interior extrema of X: sign changes of the slope on 3 sub-intervals, skipped when
         # the slope cannot vanish on [0, 1] (see ``slope_may_vanish``)
         n_win = slope_roots(rc, th0, 1.0, roots, signs, 0)
-        n_max = int(acc[a, ACC_N_MAX])
+        n_max = int(acc[ACC_N_MAX, a])
         for q in range(n_win):
             th = roots[q]
             v = dense_value(rc, th, 1)
@@ -431,13 +547,13 @@ def record_step(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, samples, FEATS
                     for i in range(n):
                         RINGS[j, row, 1 + i] = dense_value(rc, th, i)
                 n_max += 1
-        acc[a, ACC_N_MAX] = n_max
-    acc[a, ACC_XMIN] = xmin
-    acc[a, ACC_XMAX] = xmax
-    acc[a, ACC_VMIN] = vmin
-    acc[a, ACC_VMAX] = vmax
-    acc[a, ACC_EARLY] = early
-    acc[a, ACC_LATE] = late
+        acc[ACC_N_MAX, a] = n_max
+    acc[ACC_XMIN, a] = xmin
+    acc[ACC_XMAX, a] = xmax
+    acc[ACC_VMIN, a] = vmin
+    acc[ACC_VMAX, a] = vmax
+    acc[ACC_EARLY, a] = early
+    acc[ACC_LATE, a] = late
     if DR.shape[1] == 0:
         return False
     return detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, signs,
@@ -459,16 +575,16 @@ def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, s
     if t < t_window and (abs(z[1]) >= 0.1 * EXIT_MIN_AMPLITUDE
                          or abs(ynew[1]) >= 0.1 * EXIT_MIN_AMPLITUDE):
         n_pre = slope_roots(rc, 0.0, min(1.0, (t_window - t) / h), roots, signs, 3)
-    confirming = acc[a, ACC_CONFIRMING] != 0.0
-    nd = int(acc[a, ACC_ND])
-    nd_big = int(acc[a, ACC_ND_BIG])
+    confirming = acc[ACC_CONFIRMING, a] != 0.0
+    nd = int(acc[ACC_ND, a])
+    nd_big = int(acc[ACC_ND_BIG, a])
     for qq in range(n_pre + n_win):
         q = qq + 3 if qq < n_pre else qq - n_pre      # in time order
         th = roots[q]
         v = dense_value(rc, th, 1)
         if confirming:
-            acc[a, ACC_C_VMIN] = min(acc[a, ACC_C_VMIN], v)
-            acc[a, ACC_C_VMAX] = max(acc[a, ACC_C_VMAX], v)
+            acc[ACC_C_VMIN, a] = min(acc[ACC_C_VMIN, a], v)
+            acc[ACC_C_VMAX, a] = max(acc[ACC_C_VMAX, a], v)
         if signs[q] > 0.0:
             row = nd % EXIT_RING
             te = t + th * h
@@ -481,11 +597,11 @@ def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, s
             if nd - nd_big > EXIT_RING:
                 pass        # no maximum of the ring reaches EXIT_MIN_AMPLITUDE: no test
             elif confirming:  # every maximum of the confirmation period must agree too
-                dist, T_p, s_p = settled_period(DR, d, nd, int(acc[a, ACC_C_P]), wavelength)
+                dist, T_p, s_p = settled_period(DR, d, nd, int(acc[ACC_C_P, a]), wavelength)
                 if not dist < exit_tol:
                     confirming = False
-                    acc[a, ACC_C_VMIN] = acc[a, ACC_C_XMIN] = np.inf
-                    acc[a, ACC_C_VMAX] = acc[a, ACC_C_XMAX] = -np.inf
+                    acc[ACC_C_VMIN, a] = acc[ACC_C_XMIN, a] = np.inf
+                    acc[ACC_C_VMAX, a] = acc[ACC_C_XMAX, a] = -np.inf
             elif nd >= EXIT_RING and te >= EXIT_FROM * t_window:
                 for pp in range(1, EXIT_MAX_PERIOD + 1):
                     if not last_return_close(DR, d, nd, pp, exit_tol):
@@ -493,25 +609,25 @@ def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, s
                     dist, T_p, s_p = settled_period(DR, d, nd, pp, wavelength)
                     if dist < exit_tol:
                         confirming = True
-                        acc[a, ACC_C_T] = T_p
-                        acc[a, ACC_C_SHIFT] = s_p
-                        acc[a, ACC_C_P] = pp
-                        acc[a, ACC_C_END] = te + T_p
+                        acc[ACC_C_T, a] = T_p
+                        acc[ACC_C_SHIFT, a] = s_p
+                        acc[ACC_C_P, a] = pp
+                        acc[ACC_C_END, a] = te + T_p
                         for k in range(pp):   # the orbit's maxima of X
-                            acc[a, ACC_C_VMAX] = max(acc[a, ACC_C_VMAX],
+                            acc[ACC_C_VMAX, a] = max(acc[ACC_C_VMAX, a],
                                                   DR[d, (nd - 1 - k) % EXIT_RING, 2])
                         break
-    acc[a, ACC_ND] = nd
-    acc[a, ACC_ND_BIG] = nd_big
-    acc[a, ACC_CONFIRMING] = 1.0 if confirming else 0.0
+    acc[ACC_ND, a] = nd
+    acc[ACC_ND_BIG, a] = nd_big
+    acc[ACC_CONFIRMING, a] = 1.0 if confirming else 0.0
     if confirming:
-        xt = ynew[0] - (acc[a, ACC_C_SHIFT] / acc[a, ACC_C_T]) * t_new
-        acc[a, ACC_C_XMIN] = min(acc[a, ACC_C_XMIN], xt)
-        acc[a, ACC_C_XMAX] = max(acc[a, ACC_C_XMAX], xt)
-        acc[a, ACC_C_VMIN] = min(acc[a, ACC_C_VMIN], ynew[1])
-        acc[a, ACC_C_VMAX] = max(acc[a, ACC_C_VMAX], ynew[1])
-        if t_new >= acc[a, ACC_C_END] and not last:
-            acc[a, ACC_EXITED] = 1.0
+        xt = ynew[0] - (acc[ACC_C_SHIFT, a] / acc[ACC_C_T, a]) * t_new
+        acc[ACC_C_XMIN, a] = min(acc[ACC_C_XMIN, a], xt)
+        acc[ACC_C_XMAX, a] = max(acc[ACC_C_XMAX, a], xt)
+        acc[ACC_C_VMIN, a] = min(acc[ACC_C_VMIN, a], ynew[1])
+        acc[ACC_C_VMAX, a] = max(acc[ACC_C_VMAX, a], ynew[1])
+        if t_new >= acc[ACC_C_END, a] and not last:
+            acc[ACC_EXITED, a] = 1.0
             return True
     return False
 
@@ -541,30 +657,30 @@ def features_finish(acc, DR, a, FEATS, j, RINGS, x_last, status, accepted, rejec
     t_window = opts.t_window
     dt_out = opts.dt_out
     d = a
-    x_w = acc[a, ACC_X_W]
-    xmin = acc[a, ACC_XMIN]
-    xmax = acc[a, ACC_XMAX]
-    vmin = acc[a, ACC_VMIN]
-    vmax = acc[a, ACC_VMAX]
-    early = acc[a, ACC_EARLY]
-    late = acc[a, ACC_LATE]
-    n_max = int(acc[a, ACC_N_MAX])
-    sum_win = acc[a, ACC_SUM_WIN]
-    cnt_win = int(acc[a, ACC_CNT_WIN])
-    sum_run = acc[a, ACC_SUM_RUN]
-    cnt_run = int(acc[a, ACC_CNT_RUN])
-    exited = acc[a, ACC_EXITED] != 0.0
-    c_T = acc[a, ACC_C_T]
-    c_shift = acc[a, ACC_C_SHIFT]
+    x_w = acc[ACC_X_W, a]
+    xmin = acc[ACC_XMIN, a]
+    xmax = acc[ACC_XMAX, a]
+    vmin = acc[ACC_VMIN, a]
+    vmax = acc[ACC_VMAX, a]
+    early = acc[ACC_EARLY, a]
+    late = acc[ACC_LATE, a]
+    n_max = int(acc[ACC_N_MAX, a])
+    sum_win = acc[ACC_SUM_WIN, a]
+    cnt_win = int(acc[ACC_CNT_WIN, a])
+    sum_run = acc[ACC_SUM_RUN, a]
+    cnt_run = int(acc[ACC_CNT_RUN, a])
+    exited = acc[ACC_EXITED, a] != 0.0
+    c_T = acc[ACC_C_T, a]
+    c_shift = acc[ACC_C_SHIFT, a]
     if exited:
-        i_out = int(acc[a, ACC_I_OUT])
+        i_out = int(acc[ACC_I_OUT, a])
         x_w, xmin, xmax, vmin, vmax, early, late, n_max, sum_win, cnt_win, sum_run, cnt_run = \
             complete_periodic(t, t_end, t_window, t_window + 0.5 * (t_end - t_window), x_last,
-                              c_T, c_shift, int(acc[a, ACC_C_P]), acc[a, ACC_C_VMIN],
-                              acc[a, ACC_C_VMAX], acc[a, ACC_C_XMIN], acc[a, ACC_C_XMAX], x_w, xmin,
+                              c_T, c_shift, int(acc[ACC_C_P, a]), acc[ACC_C_VMIN, a],
+                              acc[ACC_C_VMAX, a], acc[ACC_C_XMIN, a], acc[ACC_C_XMAX, a], x_w, xmin,
                               xmax, vmin, vmax, early, late, n_max, sum_win, cnt_win, sum_run,
-                              cnt_run, int(acc[a, ACC_N_GRID]) - i_out, dt_out, i_out)
-        fill_ring(RINGS, j, n_max, DR, d, int(acc[a, ACC_ND]))
+                              cnt_run, int(acc[ACC_N_GRID, a]) - i_out, dt_out, i_out)
+        fill_ring(RINGS, j, n_max, DR, d, int(acc[ACC_ND, a]))
     FEATS[j, L.STATUS] = status
     FEATS[j, L.STEPS_ACCEPTED] = accepted
     FEATS[j, L.STEPS_REJECTED] = rejected
@@ -583,7 +699,7 @@ def features_finish(acc, DR, a, FEATS, j, RINGS, x_last, status, accepted, rejec
     FEATS[j, L.V_MAX] = vmax
     FEATS[j, L.N_MAXIMA] = n_max
     FEATS[j, L.MAX_ABS_X_EARLY] = early
-    FEATS[j, L.LYAP_TIME] = acc[a, ACC_LYAP_TIME]
+    FEATS[j, L.LYAP_TIME] = acc[ACC_LYAP_TIME, a]
     FEATS[j, L.MAX_ABS_X_LATE] = late
-    if opts.with_lyapunov and acc[a, ACC_TANGENT_OK] != 0.0 and acc[a, ACC_LYAP_TIME] > 0.0:
-        FEATS[j, L.LYAPUNOV] = acc[a, ACC_LYAP_SUM] / acc[a, ACC_LYAP_TIME]
+    if opts.with_lyapunov and acc[ACC_TANGENT_OK, a] != 0.0 and acc[ACC_LYAP_TIME, a] > 0.0:
+        FEATS[j, L.LYAPUNOV] = acc[ACC_LYAP_SUM, a] / acc[ACC_LYAP_TIME, a]

@@ -15,9 +15,13 @@ compile-time constant apart, so it can prove they do not alias).
   ``explog.log``/``exp``, which vectorise where glibc's functions would not, and no fastmath.
   So a lane gives bitwise the results of ``integrate_kernel`` for the same trajectory,
   whatever the lane count, the block size, the thread count or the order of the points.
-* The features of an accepted step (samples, extrema, maxima, early exit) are recorded per lane
-  by the same ``features.record_step`` as in the scalar kernel, from the lane's continuous
-  extension gathered out of the rows; only the step itself runs in lanes.
+* The features of an accepted step are recorded by the scalar kernel's code in two parts: the
+  per-step bookkeeping in lanes (the uniform samples through ``features.take_sample``, the
+  window's step-end extrema through ``features.step_end_extrema``, on the accumulator rows
+  ``acc[c, l]`` of the buffer), and, for the lanes whose step holds an event
+  (``features.needs_events``: a checkpoint, the window's start, an extremum of X, the early
+  exit's search), ``features.record_events`` lane by lane from the continuous extension
+  gathered out of the rows. Together they are ``features.record_step``, to the bit.
 * A lane whose trajectory ends (t_end, early exit, or a failure status) is written out and
   refilled with the next trajectory of its block on the next pass, so lanes do not idle on a
   slow neighbour; a block is a run of trajectories that one thread takes (``prange``).
@@ -92,8 +96,8 @@ def lane_jvp(kind, Y, i, P, j, V, m, D, k, s):
 
 # Per-lane scalars, rows after the 28 n rows of state, stages and tangent (see ``_rows``).
 S_T, S_H, S_TC, S_LF, S_LREJ, S_LNF, S_LAST, S_ACC, S_ACT, S_DONE, S_STATUS, S_NACC, S_NREJ, \
-    S_HMAX, S_LSUM, S_LTIME, S_TOK, S_HNEXT, S_TNEW, S_TCNEW, S_EXIT = range(21)
-N_SCALARS = 21
+    S_HMAX, S_LSUM, S_LTIME, S_TOK, S_HNEXT, S_TNEW, S_TCNEW, S_EXIT, S_EVENT = range(22)
+N_SCALARS = 22
 
 
 def lane_token(lanes: int) -> tuple[float, ...]:
@@ -109,7 +113,8 @@ def _rows(n):
     """Row offsets (in rows of L) of the buffer: state Z, compensation C, stage derivatives
     K1..K7, stage state YS, new state YN, compensated increment DC, tangent V, its stage
     derivatives V1..V7, stage tangent VS, new tangent VN, dense coefficients RC0..RC4, the
-    scalars (S_*), then the parameters."""
+    scalars (S_*), the feature accumulator (``features.ACC_*``: row A + c is ``acc[c]``), then
+    the parameters."""
     Z = 0
     C = n
     K = 2 * n           # K_s at K + (s - 1) n
@@ -122,15 +127,16 @@ def _rows(n):
     VN = 21 * n
     RC = 22 * n         # RC_q at RC + q n
     S = 27 * n
-    P = 27 * n + N_SCALARS
-    return Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P
+    A = S + N_SCALARS
+    P = A + F.N_ACC
+    return Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, opts, z, k1, v, v1, work, fwork):
     """Load a trajectory (initial state ``y0``, parameters ``p``) into lane ``l``: FSAL
     derivative, tangent vector and Hairer's initial step, as ``integrate_kernel`` starts."""
-    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P = _rows(n)
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P = _rows(n)
     with_lyapunov = opts.with_lyapunov
     for i in range(n):
         z[i] = y0[i]
@@ -193,7 +199,7 @@ def _stage_value(W, lanes, n, q, Y, K, l, i, h):
 def _stage(W, lanes, n, q, kind, with_lyapunov):
     """Stage q (2..6) of every lane: stage state from the rows, derivative into K_q (and the
     tangent's into V_q)."""
-    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P = _rows(n)
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P = _rows(n)
     for l in range(lanes):
         h = W[(S + S_H) * lanes + l]
         for i in range(n):
@@ -222,13 +228,16 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
     rtol = opts.rtol
     atol = opts.atol
     with_lyapunov = opts.with_lyapunov
+    t_window = opts.t_window
+    t_half = t_window + 0.5 * (t_end - t_window)
+    dt_out = opts.dt_out
     kind = len(model)
     lanes = len(lane)
-    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, P0 = _rows(n)
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P0 = _rows(n)
     n_p = P.shape[1]
     W = np.zeros((P0 + n_p) * lanes)
     idx = np.full(lanes, -1, np.int64)
-    acc = np.zeros((lanes, F.N_ACC))
+    acc = W[A * lanes:(A + F.N_ACC) * lanes].reshape((F.N_ACC, lanes))   # acc[c, l]: row A + c
     detect = opts.exit_tol > 0.0
     dring = np.empty((lanes, F.EXIT_RING if detect else 0, n + 1))
     no_samples = np.empty((0, n))
@@ -244,9 +253,9 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
     roots = np.empty(6)
     signs = np.empty(6)
     # the arrays of the per-step feature call, without reference counts (see ``borrow``)
-    acc_b, FEATS_b, RINGS_b, dring_b, z_b, yn_b, rc_b, roots_b, signs_b, none_b = (
+    acc_b, FEATS_b, RINGS_b, dring_b, z_b, yn_b, rc_b, roots_b, signs_b = (
         borrowed(acc), borrowed(FEATS), borrowed(RINGS), borrowed(dring), borrowed(z),
-        borrowed(yn), borrowed(rc), borrowed(roots), borrowed(signs), borrowed(no_samples))
+        borrowed(yn), borrowed(rc), borrowed(roots), borrowed(signs))
 
     nxt = np.int64(lo)        # (a prange index is unsigned: int64 + uint64 is float64)
     step = np.int64(step)
@@ -281,9 +290,9 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
                 j = idx[l]
                 for i in range(n):
                     Y[j, i] = W[(Z + i) * lanes + l]
-                acc[l, F.ACC_LYAP_SUM] = W[s + S_LSUM * lanes]
-                acc[l, F.ACC_LYAP_TIME] = W[s + S_LTIME * lanes]
-                acc[l, F.ACC_TANGENT_OK] = W[s + S_TOK * lanes]
+                acc[F.ACC_LYAP_SUM, l] = W[s + S_LSUM * lanes]
+                acc[F.ACC_LYAP_TIME, l] = W[s + S_LTIME * lanes]
+                acc[F.ACC_TANGENT_OK, l] = W[s + S_TOK * lanes]
                 F.features_finish(acc, dring, l, FEATS, j, RINGS, Y[j, 0],
                                   W[s + S_STATUS * lanes], W[s + S_NACC * lanes],
                                   W[s + S_NREJ * lanes], W[s + S_T * lanes], opts)
@@ -371,10 +380,87 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
                 W[(RC + 2 * n + i) * lanes + l] = c2
                 W[(RC + 3 * n + i) * lanes + l] = c3
                 W[(RC + 4 * n + i) * lanes + l] = c4
-        # ---- features of the accepted steps, lane by lane (the same code as the scalar kernel)
+        # ---- features of the accepted steps: the uniform samples in lanes (``record_samples``,
+        # one pass per sample, while any lane has one due; branch-free, so that it vectorises)
+        due_any = 1
+        while due_any > 0:
+            due_any = 0
+            for l in range(lanes):
+                s = S * lanes + l
+                t = W[s + S_T * lanes]
+                h = W[s + S_H * lanes]
+                accept = W[s + S_ACC * lanes] != 0.0
+                t_new = W[s + S_TNEW * lanes]
+                i_out = W[(A + F.ACC_I_OUT) * lanes + l]
+                n_grid = W[(A + F.ACC_N_GRID) * lanes + l]
+                sum_run = W[(A + F.ACC_SUM_RUN) * lanes + l]
+                cnt_run = W[(A + F.ACC_CNT_RUN) * lanes + l]
+                sum_win = W[(A + F.ACC_SUM_WIN) * lanes + l]
+                cnt_win = W[(A + F.ACC_CNT_WIN) * lanes + l]
+                xmin = W[(A + F.ACC_XMIN) * lanes + l]
+                xmax = W[(A + F.ACC_XMAX) * lanes + l]
+                due = accept & F.sample_due(i_out, n_grid, dt_out, t_new)
+                ts = i_out * dt_out
+                th = F.sample_theta(ts, t, h)
+                vs = F.dense_at(W[(RC + 1) * lanes + l], W[(RC + n + 1) * lanes + l],
+                                W[(RC + 2 * n + 1) * lanes + l], W[(RC + 3 * n + 1) * lanes + l],
+                                W[(RC + 4 * n + 1) * lanes + l], th)
+                xs = F.dense_at(W[RC * lanes + l], W[(RC + n) * lanes + l],
+                                W[(RC + 2 * n) * lanes + l], W[(RC + 3 * n) * lanes + l],
+                                W[(RC + 4 * n) * lanes + l], th)
+                s_run, c_run, s_win, c_win, x_lo, x_hi = F.take_sample(
+                    ts, vs, xs, t_window, sum_run, cnt_run, sum_win, cnt_win, xmin, xmax)
+                W[(A + F.ACC_SUM_RUN) * lanes + l] = s_run if due else sum_run
+                W[(A + F.ACC_CNT_RUN) * lanes + l] = c_run if due else cnt_run
+                W[(A + F.ACC_SUM_WIN) * lanes + l] = s_win if due else sum_win
+                W[(A + F.ACC_CNT_WIN) * lanes + l] = c_win if due else cnt_win
+                W[(A + F.ACC_XMIN) * lanes + l] = x_lo if due else xmin
+                W[(A + F.ACC_XMAX) * lanes + l] = x_hi if due else xmax
+                W[(A + F.ACC_I_OUT) * lanes + l] = i_out + 1.0 if due else i_out
+                due_any += 1 if due else 0
+        # ---- the rest of ``record_step``: the step-end extrema in lanes, where nothing else
+        # happens in the step (``needs_events`` False: then this is ``record_events`` to the
+        # bit), else ``record_events`` itself, lane by lane
+        n_events = 0
         for l in range(lanes):
             s = S * lanes + l
-            if W[s + S_ACC * lanes] == 0.0:
+            t = W[s + S_T * lanes]
+            h = W[s + S_H * lanes]
+            accept = W[s + S_ACC * lanes] != 0.0
+            t_new = W[s + S_TNEW * lanes]
+            v_start = W[(Z + 1) * lanes + l]
+            x_new = W[YN * lanes + l]
+            v_new = W[(YN + 1) * lanes + l]
+            t_ck = W[(A + F.ACC_T_CK) * lanes + l]
+            i_ck = W[(A + F.ACC_I_CK) * lanes + l]
+            confirming = W[(A + F.ACC_CONFIRMING) * lanes + l] != 0.0
+            xmin = W[(A + F.ACC_XMIN) * lanes + l]
+            xmax = W[(A + F.ACC_XMAX) * lanes + l]
+            vmin = W[(A + F.ACC_VMIN) * lanes + l]
+            vmax = W[(A + F.ACC_VMAX) * lanes + l]
+            early = W[(A + F.ACC_EARLY) * lanes + l]
+            late = W[(A + F.ACC_LATE) * lanes + l]
+            extremum = F.slope_has_roots(
+                W[(RC + n + 1) * lanes + l], W[(RC + 2 * n + 1) * lanes + l],
+                W[(RC + 3 * n + 1) * lanes + l], W[(RC + 4 * n + 1) * lanes + l], 0.0,
+                F.extremum_range(t, h, t_window))
+            event = accept & F.needs_events(t_ck, i_ck, confirming, t, t_new, t_window,
+                                            extremum, detect, v_start, v_new)
+            quiet = accept & (not event)
+            x_lo, x_hi, v_lo, v_hi, e_hi, l_hi = F.step_end_extrema(
+                t_new, t_window, t_half, x_new, v_new, xmin, xmax, vmin, vmax, early, late)
+            W[(A + F.ACC_XMIN) * lanes + l] = x_lo if quiet else xmin
+            W[(A + F.ACC_XMAX) * lanes + l] = x_hi if quiet else xmax
+            W[(A + F.ACC_VMIN) * lanes + l] = v_lo if quiet else vmin
+            W[(A + F.ACC_VMAX) * lanes + l] = v_hi if quiet else vmax
+            W[(A + F.ACC_EARLY) * lanes + l] = e_hi if quiet else early
+            W[(A + F.ACC_LATE) * lanes + l] = l_hi if quiet else late
+            W[s + S_EVENT * lanes] = 1.0 if event else 0.0
+            W[s + S_EXIT * lanes] = 0.0
+            n_events += 1 if event else 0
+        for l in range(lanes if n_events > 0 else 0):
+            s = S * lanes + l
+            if W[s + S_EVENT * lanes] == 0.0:
                 continue
             for i in range(n):
                 z_b[i] = W[(Z + i) * lanes + l]
@@ -382,10 +468,10 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
                 for q in range(5):
                     rc_b[q, i] = W[(RC + q * n + i) * lanes + l]
             j = idx[l]
-            exited = F.record_step(acc_b, dring_b, l, rc_b, z_b, yn_b, W[s + S_T * lanes],
-                                   W[s + S_TNEW * lanes], W[s + S_H * lanes],
-                                   W[s + S_LAST * lanes] != 0.0, opts, none_b, FEATS_b, RINGS_b,
-                                   j, roots_b, signs_b, WL[j])
+            exited = F.record_events(acc_b, dring_b, l, rc_b, z_b, yn_b, W[s + S_T * lanes],
+                                     W[s + S_TNEW * lanes], W[s + S_H * lanes],
+                                     W[s + S_LAST * lanes] != 0.0, opts, FEATS_b, RINGS_b, j,
+                                     roots_b, signs_b, WL[j])
             W[s + S_EXIT * lanes] = 1.0 if exited else 0.0
         # ---- renormalise the tangent vectors of the accepted lanes (before t and h move on)
         if with_lyapunov:
