@@ -271,3 +271,42 @@ def test_reclassify_a_store_gives_back_its_classes_and_follows_new_thresholds(tm
     irregular = ds.behavior.values == 3
     assert irregular.any() and not (beh2 == 3).any()
     assert np.array_equal(beh2[~irregular], beh[~irregular])
+
+
+def _same_outputs(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(np.asarray(a[k]), np.asarray(b[k]), err_msg=k)
+
+
+@pytest.mark.parametrize("model,early_exit", [("full", True), ("full", False), ("lowmemory", True)])
+def test_lyapunov_passes_give_bitwise_the_same_results(model, early_exit):
+    """How the exponent is computed where it is needed (``lyapunov_pass``: a separate re-run of
+    the undecided points, one joint run with the variational equations, or "auto" with its
+    probe) changes only the speed. A 24 x 24 (A, B) grid at sigma = 8, r = 15 holds irregular,
+    periodic and resting points (checked; the low-memory model at r = 3 two periodic classes),
+    and has more than PROBE_MIN points, so "auto" probes."""
+    from pilotwave.analysis.evaluate import PROBE_MIN, lyapunov_pass_for
+
+    n = 24
+    A, B = np.meshgrid(np.linspace(0.05, 2.0, n), np.linspace(0.3, 9.0, n), indexing="ij")
+    pts = {"A": A.ravel(), "B": B.ravel(), "sigma": 8.0, "r": 15.0 if model == "full" else 3.0}
+    cfg = RunConfig(model=model, t_end=400.0, early_exit=early_exit)
+    assert n * n >= PROBE_MIN
+    runs = {p: evaluate_points(pts, cfg, lyapunov_pass=p) for p in ("separate", "joint", "auto")}
+    classes = set(runs["separate"]["behavior"].tolist())
+    computed = runs["separate"]["lyapunov_computed"] != 0
+    assert len(classes) >= 2
+    if model == "full":
+        assert {int(Behavior.stationary), int(Behavior.back_and_forth),
+                int(Behavior.irregular)} <= classes and 0 < computed.sum() < n * n
+        assert np.isfinite(runs["separate"]["lyapunov"][computed]).all()
+    assert np.isnan(runs["separate"]["lyapunov"][~computed]).all()
+    _same_outputs(runs["separate"], runs["joint"])
+    _same_outputs(runs["separate"], runs["auto"])
+    # and the choice itself: "joint" where the undecided points take most of the steps
+    steps = runs["separate"]["steps_accepted"] + runs["separate"]["steps_rejected"]
+    share = steps[computed].sum() / steps.sum()
+    assert lyapunov_pass_for(runs["separate"]) == ("joint" if share > 1 / 3 else "separate")
+    with pytest.raises(ValueError, match="lyapunov_pass"):
+        evaluate_points(pts, cfg, lyapunov_pass="both")

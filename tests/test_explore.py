@@ -103,13 +103,14 @@ def test_chunk_size_follows_the_rate():
 
 # -- jobs with a stand-in kernel ------------------------------------------------------------
 
-def fake_evaluate(points, config, kernel="auto", delay=0.0):
+def fake_evaluate(points, config, kernel="auto", delay=0.0, lyapunov_pass="auto"):
     """A stand-in kernel taking ``delay`` seconds per point."""
     n = len(points["A"])
     time.sleep(delay * n)
     beh = (points["A"] > 1.0).astype(float) + (points["B"] > 5.0)
     out = {k: np.zeros(n) for k in ("flags", "mean_velocity", "lyapunov", "period",
-                                    "maxima_per_period", "wavelengths_per_period", "status")}
+                                    "maxima_per_period", "wavelengths_per_period", "status",
+                                    "lyapunov_computed", "steps_accepted", "steps_rejected")}
     out["behavior"] = beh
     out["sample_mean_velocity_run"] = points["A"] * points["B"]
     return out
@@ -149,7 +150,7 @@ def test_cancel_stops_within_a_chunk_and_the_next_job_runs():
             errors.append(s.error)
 
     # 1 ms per point: the 4,096 cells take ~4 s, chunks settle at ~250 points
-    runner = MapRunner(publish, evaluate=lambda p, c, kernel: fake_evaluate(p, c, delay=1e-3))
+    runner = MapRunner(publish, evaluate=lambda p, c, **kw: fake_evaluate(p, c, delay=1e-3))
     runner.submit(spec)
     time.sleep(0.5)
     runner.submit(small_spec(8))

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..model import InitialCondition, Params
 from ..config import N_MAXIMA_STORED, RunConfig, return_tolerance
-from ..simulation import DEFAULT_RING, run_batch
+from ..simulation import DEFAULT_RING, BatchResult, run_batch
 from ..solvers import layout as L
 from ..budget import check_step_budget
 from ..solvers.batch import kernel_for
@@ -48,8 +48,8 @@ OUTPUTS: dict[str, str] = {
 
 
 def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig(), *,
-                    kernel: str = "auto", states: np.ndarray | None = None
-                    ) -> dict[str, np.ndarray]:
+                    kernel: str = "auto", states: np.ndarray | None = None,
+                    lyapunov_pass: str = "auto") -> dict[str, np.ndarray]:
     """Integrate and classify N points; returns named 1-D arrays (plus ``maxima_X`` (N, 16),
     ``displacement`` (N, 12): x(t_k) - x(0) at ``layout.checkpoint_times(t_end)``, and
     ``final_state`` (N, dim)).
@@ -62,33 +62,107 @@ def evaluate_points(points: dict[str, np.ndarray], config: RunConfig = RunConfig
     walker: the class then rests on the Lyapunov exponent) are integrated again with them. The
     step sequence does not depend on the variational equations, so the classes are those of a
     run with the exponent everywhere; only periodic and resting points get no exponent (NaN).
+    ``lyapunov_pass`` says how, and changes only the speed (the results are bitwise the same,
+    tests/test_analysis.py): "separate" runs every point without the variational equations and
+    the undecided ones again with them; "joint" runs every point once with them and drops the
+    exponent where the class does not rest on it (cheaper when the undecided points, which
+    never exit early, take most of the steps: an irregular map); "auto" runs a probe of every
+    PROBE_STRIDE-th point separately and the rest as ``lyapunov_pass_for`` the probe says
+    (batches under PROBE_MIN points: "separate").
 
     ``kernel`` ("auto", "lanes", "scalar"; see ``solvers.batch.integrate_batch``) changes only
     the speed: both kernels give bitwise the same results. ``states`` (N, dim): initial states
     instead of the config's rule (``points.prepare``).
     """
+    if lyapunov_pass not in LYAPUNOV_PASSES:
+        raise ValueError(f"lyapunov_pass must be one of {LYAPUNOV_PASSES}, got {lyapunov_pass!r}")
     model, P, Y0, H, cols = prepare(points, config, states)
     B = cols["B"]
     kernel = kernel_for(kernel, model.rhs, len(P), model.dim)   # the re-run below runs it too
 
-    def run(rows: np.ndarray | slice, lyapunov: bool) -> dict[str, np.ndarray]:
-        res = run_batch(model, P[rows], Y0[rows], H[rows], t_end=config.t_end,
-                        t_window=config.t_window, settings=config.settings,
-                        dt_out=config.dt_out, lyapunov=lyapunov, ring_size=DEFAULT_RING,
-                        exit_tol=exit_tolerance(config), wavelengths=wavelength_of(B[rows]),
-                        kernel=kernel)
-        return features_from_batch(res, B[rows], config, model.dim)
+    def run(rows: np.ndarray | slice, lyapunov: bool) -> BatchResult:
+        return run_batch(model, P[rows], Y0[rows], H[rows], t_end=config.t_end,
+                         t_window=config.t_window, settings=config.settings,
+                         dt_out=config.dt_out, lyapunov=lyapunov, ring_size=DEFAULT_RING,
+                         exit_tol=exit_tolerance(config), wavelengths=wavelength_of(B[rows]),
+                         kernel=kernel)
 
-    out = run(slice(None), config.lyapunov)
-    out["lyapunov_computed"] = np.full(len(P), int(config.lyapunov), dtype=np.int8)
-    if not config.lyapunov:
-        undecided = np.flatnonzero(((out["flags"] & Flag.unconfirmed) != 0) & (out["status"] == 0))
+    def evaluate(rows: np.ndarray | slice, joint: bool) -> dict[str, np.ndarray]:
+        res = run(rows, joint)
+        out = features_from_batch(without_exponent(res) if joint else res, B[rows], config,
+                                  model.dim)
+        out["lyapunov_computed"] = np.zeros(len(out["behavior"]), dtype=np.int8)
+        undecided = np.flatnonzero(((out["flags"] & Flag.unconfirmed) != 0)
+                                   & (out["status"] == 0))
         if undecided.size:
-            again = run(undecided, True)
-            for name, values in again.items():
+            Bu = B[rows][undecided]
+            again = rows_of(res, undecided) if joint else run(np.arange(len(P))[rows][undecided],
+                                                              True)
+            for name, values in features_from_batch(again, Bu, config, model.dim).items():
                 out[name][undecided] = values
             out["lyapunov_computed"][undecided] = 1
+        return out
+
+    if config.lyapunov:
+        out = features_from_batch(run(slice(None), True), B, config, model.dim)
+        out["lyapunov_computed"] = np.ones(len(P), dtype=np.int8)
+        return out
+    if lyapunov_pass != "auto":
+        return evaluate(slice(None), lyapunov_pass == "joint")
+    if len(P) < PROBE_MIN:
+        return evaluate(slice(None), False)
+    # "auto": a probe of every PROBE_STRIDE-th point decides how the rest is run
+    probe = np.arange(0, len(P), PROBE_STRIDE)
+    rest = np.setdiff1d(np.arange(len(P)), probe)
+    first = evaluate(probe, False)
+    second = evaluate(rest, lyapunov_pass_for(first) == "joint")
+    return {name: merged(len(P), (probe, first[name]), (rest, second[name])) for name in first}
+
+
+PROBE_MIN = 512        # "auto" probes batches of at least this many points ...
+PROBE_STRIDE = 8       # ... on every 8th point (at least 64: the lanes fill)
+JOINT_ABOVE = 1.0 / 3.0
+"""With the variational equations a step costs 1.4-1.6x (benchmarks/RESULTS.md): one pass with
+them beats a pass without plus a re-run of the undecided points when those take more than
+about a third of the steps."""
+
+
+def lyapunov_pass_for(out: dict[str, np.ndarray]) -> str:
+    """"joint" when the undecided points of an evaluation (``lyapunov_computed``) took more
+    than JOINT_ABOVE of its steps, else "separate": how to run similar points next (a caller
+    computing a map chunk by chunk passes it to the next chunk's ``evaluate_points``)."""
+    steps = out["steps_accepted"].astype(float) + out["steps_rejected"]
+    total = steps.sum()
+    share = steps[out["lyapunov_computed"] != 0].sum() / total if total > 0 else 0.0
+    return "joint" if share > JOINT_ABOVE else "separate"
+
+
+def merged(n: int, *parts: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """One array of ``n`` rows from (rows, values) parts that cover them."""
+    first = np.asarray(parts[0][1])
+    out = np.empty((n,) + first.shape[1:], dtype=first.dtype)
+    for rows, values in parts:
+        out[rows] = values
     return out
+
+
+LYAPUNOV_PASSES = ("auto", "separate", "joint")
+
+
+def without_exponent(res: BatchResult) -> BatchResult:
+    """``res`` as a run without the variational equations gives it: the step sequence and every
+    other feature are the same (the error norm covers only the physical state), the exponent is
+    NaN and its time span 0."""
+    F = res.features.copy()
+    F[:, L.LYAPUNOV] = np.nan
+    F[:, L.LYAP_TIME] = 0.0
+    return replace(res, features=F)
+
+
+def rows_of(res: BatchResult, rows: np.ndarray) -> BatchResult:
+    """The rows ``rows`` of a batch's result (a batch of those rows alone gives the same)."""
+    return replace(res, features=res.features[rows], maxima=res.maxima[rows],
+                   final_state=res.final_state[rows])
 
 
 def exit_tolerance(config: RunConfig) -> float:

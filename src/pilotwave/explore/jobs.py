@@ -21,6 +21,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from ..analysis import evaluate_points
+from ..analysis.evaluate import lyapunov_pass_for
 from ..sweep import SweepSpec
 from . import refine
 
@@ -131,6 +132,7 @@ class MapJob:
         flat_done = done.reshape(-1)
         t0 = time.perf_counter()
         size = MIN_CHUNK
+        lyapunov_pass = "auto"      # then as the last chunk says (``lyapunov_pass_for``)
         snap = MapSnapshot(self.job, spec, values, done, refine.first_stride(shape) * 2, 0, 0.0)
         for stride, cells in refine.levels(shape):
             lo = 0
@@ -144,11 +146,13 @@ class MapJob:
                         if self.token.cancelled:
                             return self._end(snap, t0, cancelled=True)
                         out = self.evaluate({k: v[take] for k, v in points.items()},
-                                            spec.config, kernel="auto")
+                                            spec.config, kernel="auto",
+                                            lyapunov_pass=lyapunov_pass)
                 except Exception as exc:  # noqa: BLE001 - shown on the page, the server lives
                     snap.error = " ".join(str(exc).split())[:300] or type(exc).__name__
                     return self._end(snap, t0, cancelled=False)
                 dt = time.perf_counter() - t1
+                lyapunov_pass = lyapunov_pass_for(out)
                 for n in MAP_FIELDS:
                     values[n].reshape(-1)[take] = out[n]
                 flat_done[take] = True
