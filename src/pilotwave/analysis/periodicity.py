@@ -84,7 +84,7 @@ def period_test(ring, n_max, wavelength, tol):
     return 0, np.nan, np.nan, best
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def period_test_batch(rings, n_maxima, wavelengths, tol, out):
     """``period_test`` for every row; out[j] = (p, period, x shift per period, distance)."""
     for j in nb.prange(rings.shape[0]):

@@ -1,8 +1,9 @@
 """Background computation of a map: chunks on a worker thread, cancellation between chunks.
 
-The kernels hold the GIL while they run (numba ``parallel=True`` without ``nogil``) and numba's
-default (workqueue) threading layer must not be entered by two threads at once. So every kernel
-call of the app goes through one ``KernelGate``: one call at a time, a trajectory click first.
+The kernels release the GIL while they run (``nogil``: the web server's event loop draws the
+last chunk while the next one is computed), but numba's default (workqueue) threading layer must
+not be entered by two threads at once. So every kernel call of the app goes through one
+``KernelGate``: one call at a time, a trajectory click first.
 A map is cut into chunks sized to take about ``CHUNK_SECONDS`` each, so between two chunks the
 web server's event loop runs (clicks, slider moves, a new request) and a cancelled job stops
 within one chunk. Results do not depend on the chunking: every trajectory is integrated on its

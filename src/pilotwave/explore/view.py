@@ -13,6 +13,7 @@ from __future__ import annotations
 import html
 import io
 import threading
+import time
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,8 @@ from ..analysis.periodicity import signed_wavelengths
 from ..errors import ParameterError
 from . import figures as F
 from .jobs import GATE, MapRunner, MapSnapshot
+
+REDRAW_S = 0.5      # least time between two drawn snapshots of a map being computed
 from .orbit import Orbit, compute_orbit
 from .request import DEFAULTS, MapRequest, parse_form
 from .stored import StoredMap
@@ -48,6 +51,9 @@ class ExploreView:
         self._orbit_count = 0
         self._pending: dict[str, Any] | None = None
         self._pending_lock = threading.Lock()
+        self._last_draw = -REDRAW_S     # time.monotonic() of the last drawn snapshot
+        self._timer = False             # a timer will draw the pending snapshot
+        self._drawn_job = -1            # the job of the last drawn snapshot
         self.runner = MapRunner(self._publish)
         self.initial = initial_form(pn.state.session_args or {})
         self._build()
@@ -83,6 +89,9 @@ class ExploreView:
 
         (self.map_fig, self.map_src, self.mappers, self.bar, self.lines,
          self.sel_src) = F.map_figure()
+        # found once: a search of the figure's models on every redraw took a quarter of the
+        # server's time while a map was computed (py-spy)
+        self.map_image = self.map_fig.select_one({"name": "map-image"})
         self.map_fig.on_event(Tap, self._tap)
         self.status = pn.pane.HTML("", css_classes=["pw-status"], width=560)
         self.counts = pn.pane.HTML("", css_classes=["pw-counts"], width=560)
@@ -210,6 +219,7 @@ class ExploreView:
         data = {"job": snap.job, "values": display_values(shown),
                 "xc": snap.spec.axes[0].values, "yc": snap.spec.axes[1].values,
                 "status": status_text(snap), "raw_behavior": snap.values["behavior"].copy()}
+        data["last"] = snap.finished or snap.cancelled or snap.error is not None
         with self._pending_lock:
             self._pending = data
         # a callback per snapshot (each draws the latest one, or nothing if it is drawn), so
@@ -217,15 +227,37 @@ class ExploreView:
         self.doc.add_next_tick_callback(self._draw_pending)
 
     def _draw_pending(self) -> None:
+        """Event loop: draw the latest snapshot, at most once per REDRAW_S (the browser's
+        re-rendering of each snapshot took as much CPU as the map's computation, on the same
+        two cores), except a new map's first snapshot and its last, drawn at once. One that
+        comes too soon is drawn by a timer when REDRAW_S is up (or by a later callback)."""
+        wait = self._last_draw + REDRAW_S - time.monotonic()
         with self._pending_lock:
-            data, self._pending = self._pending, None
-        if data is None or data["job"] != self.runner.current() or self.stored is not None:
+            data = self._pending
+            due = data is not None and (wait <= 0.0 or data["last"]
+                                        or data["job"] != self._drawn_job)
+            if due:
+                self._pending = None
+        if data is None:
             return
+        if not due:
+            if not self._timer:
+                self._timer = True
+                self.doc.add_timeout_callback(self._draw_on_timer, int(1000 * wait) + 1)
+            return
+        if data["job"] != self.runner.current() or self.stored is not None:
+            return
+        self._last_draw = time.monotonic()
+        self._drawn_job = data["job"]
         self.shown = data
         self.status.object = text(data["status"])
         self.counts.object = text(counts_text(data["raw_behavior"]))
         self._redraw()
         self._draw_cell()
+
+    def _draw_on_timer(self) -> None:
+        self._timer = False
+        self._draw_pending()
 
     def _draw_cell(self) -> None:
         """The map's own class at the selected cell (not a coarse level's stand-in)."""
@@ -243,8 +275,7 @@ class ExploreView:
         values = self.shown["values"]
         self.map_src.data = F.image_data(values[colour], values, self.shown["xc"],
                                          self.shown["yc"])
-        F.set_colouring(self.map_fig.select_one({"name": "map-image"}), self.mappers, self.bar,
-                        colour, values[colour])
+        F.set_colouring(self.map_image, self.mappers, self.bar, colour, values[colour])
 
     # -- a store ------------------------------------------------------------------------------
     def _show_store(self) -> None:

@@ -255,7 +255,7 @@ def initial_step(rhs, y0, p, f0, rtol, atol, h_max, work, fwork):
     return min(100.0 * h, h1, h_max)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def integrate_kernel(rhs, jvp, y, p, h_max, opts, samples, FEATS, RINGS, j, wavelength, dim):
     """Integrate ``y`` (in place, the final state) from t = 0 to ``opts.t_end``, with
     parameters ``p`` and steps no longer than ``h_max``.
@@ -451,7 +451,7 @@ def integrate_kernel(rhs, jvp, y, p, h_max, opts, samples, FEATS, RINGS, j, wave
     return status
 
 
-@nb.njit(cache=True, parallel=True, error_model="numpy")
+@nb.njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def integrate_batch_kernel(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, dim):
     """``integrate_kernel`` for every row of ``Y`` in a ``prange`` loop (``batch.integrate_batch``).
 

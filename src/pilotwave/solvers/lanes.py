@@ -522,7 +522,7 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
             W[s + S_DONE * lanes] = 1.0 if ended else W[s + S_DONE * lanes]
 
 
-@nb.njit(cache=True, parallel=True, error_model="numpy")
+@nb.njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def integrate_lanes_kernel(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, block, dim, lane, model):
     """``integrate_block`` over blocks of about ``block`` rows (block b: rows b, b + n_blocks,
     ...) in a ``prange`` loop."""
