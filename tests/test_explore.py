@@ -362,3 +362,50 @@ def test_missing_panel_is_a_one_line_error():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
     assert r.stderr == "pilotwave: error: explore needs Panel: pip install \"pilotwave[explore]\"\n"
+
+
+def test_snapshots_are_drawn_latest_only_and_throttled():
+    """The page draws a map's first snapshot and its last at once, others at most once per
+    redraw_s and only the latest; a snapshot that comes too soon is drawn by a timer."""
+    from pilotwave.explore.snapshots import LatestSnapshot
+
+    class Doc:
+        def __init__(self):
+            self.ticks, self.timers = [], []
+
+        def add_next_tick_callback(self, cb):
+            self.ticks.append(cb)
+
+        def add_timeout_callback(self, cb, ms):
+            self.timers.append((cb, ms))
+
+        def run_ticks(self):
+            ticks, self.ticks = self.ticks, []
+            for cb in ticks:
+                cb()
+
+    doc, drawn = Doc(), []
+    box = LatestSnapshot(doc, lambda d: drawn.append(d["n"]) or True, redraw_s=60.0)
+    box.put({"job": 1, "last": False, "n": 1})
+    doc.run_ticks()
+    assert drawn == [1]                                   # a new job's first snapshot: at once
+    box.put({"job": 1, "last": False, "n": 2})
+    box.put({"job": 1, "last": False, "n": 3})
+    doc.run_ticks()
+    assert drawn == [1] and len(doc.timers) == 1          # too soon: one timer, nothing drawn
+    assert 0 < doc.timers[0][1] <= 60_000
+    box._last_draw -= 61.0                                # the timer fires when redraw_s is up
+    doc.timers.pop()[0]()
+    assert drawn == [1, 3]                                # only the latest
+    box.put({"job": 1, "last": True, "n": 4})
+    doc.run_ticks()
+    assert drawn == [1, 3, 4]                             # the last snapshot: at once
+    box.put({"job": 2, "last": False, "n": 5})
+    doc.run_ticks()
+    assert drawn == [1, 3, 4, 5]                          # a new job: at once
+    skipped = LatestSnapshot(doc, lambda d: False, redraw_s=60.0)
+    skipped.put({"job": 3, "last": False, "n": 6})
+    doc.run_ticks()
+    skipped.put({"job": 3, "last": False, "n": 7})        # nothing was drawn: no throttle yet
+    doc.run_ticks()
+    assert not doc.timers

@@ -4,8 +4,8 @@ browser session).
 Threads: widget and tap callbacks run on the server's event loop holding the document lock;
 map chunks and trajectories run on worker threads (``jobs``) and hand their results back with
 ``Document.add_next_tick_callback``, the one Document method safe to call from another thread.
-Only the newest map job's snapshots are drawn, and of many snapshots queued while the loop was
-busy only the latest (``_pending``).
+Only the newest map job's snapshots are drawn, and of those only the latest, at most twice a
+second (``snapshots.LatestSnapshot``).
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from __future__ import annotations
 import html
 import io
 import threading
-import time
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -27,8 +26,7 @@ from ..analysis.periodicity import signed_wavelengths
 from ..errors import ParameterError
 from . import figures as F
 from .jobs import GATE, MapRunner, MapSnapshot
-
-REDRAW_S = 0.5      # least time between two drawn snapshots of a map being computed
+from .snapshots import LatestSnapshot
 from .orbit import Orbit, compute_orbit
 from .request import DEFAULTS, MapRequest, parse_form
 from .stored import StoredMap
@@ -49,11 +47,7 @@ class ExploreView:
         self.selected: dict[str, float] | None = None
         self.orbit: Orbit | None = None
         self._orbit_count = 0
-        self._pending: dict[str, Any] | None = None
-        self._pending_lock = threading.Lock()
-        self._last_draw = -REDRAW_S     # time.monotonic() of the last drawn snapshot
-        self._timer = False             # a timer will draw the pending snapshot
-        self._drawn_job = -1            # the job of the last drawn snapshot
+        self.snapshots = LatestSnapshot(self.doc, self._draw_snapshot)
         self.runner = MapRunner(self._publish)
         self.initial = initial_form(pn.state.session_args or {})
         self._build()
@@ -220,44 +214,18 @@ class ExploreView:
                 "xc": snap.spec.axes[0].values, "yc": snap.spec.axes[1].values,
                 "status": status_text(snap), "raw_behavior": snap.values["behavior"].copy()}
         data["last"] = snap.finished or snap.cancelled or snap.error is not None
-        with self._pending_lock:
-            self._pending = data
-        # a callback per snapshot (each draws the latest one, or nothing if it is drawn), so
-        # that no snapshot waits on an earlier callback that was never run
-        self.doc.add_next_tick_callback(self._draw_pending)
+        self.snapshots.put(data)
 
-    def _draw_pending(self) -> None:
-        """Event loop: draw the latest snapshot, at most once per REDRAW_S (the browser's
-        re-rendering of each snapshot took as much CPU as the map's computation, on the same
-        two cores), except a new map's first snapshot and its last, drawn at once. One that
-        comes too soon is drawn by a timer when REDRAW_S is up (or by a later callback)."""
-        wait = self._last_draw + REDRAW_S - time.monotonic()
-        with self._pending_lock:
-            data = self._pending
-            due = data is not None and (wait <= 0.0 or data["last"]
-                                        or data["job"] != self._drawn_job)
-            if due:
-                self._pending = None
-        if data is None:
-            return
-        if not due:
-            if not self._timer:
-                self._timer = True
-                self.doc.add_timeout_callback(self._draw_on_timer, int(1000 * wait) + 1)
-            return
+    def _draw_snapshot(self, data: dict[str, Any]) -> bool:
+        """Event loop (``snapshots``): draw a snapshot of the current map job."""
         if data["job"] != self.runner.current() or self.stored is not None:
-            return
-        self._last_draw = time.monotonic()
-        self._drawn_job = data["job"]
+            return False
         self.shown = data
         self.status.object = text(data["status"])
         self.counts.object = text(counts_text(data["raw_behavior"]))
         self._redraw()
         self._draw_cell()
-
-    def _draw_on_timer(self) -> None:
-        self._timer = False
-        self._draw_pending()
+        return True
 
     def _draw_cell(self) -> None:
         """The map's own class at the selected cell (not a coarse level's stand-in)."""
