@@ -9,7 +9,8 @@ functions by ``install`` (nothing of this ships in the package).
     waits 0.5 s and exits (``os._exit``), like a node lost mid-chunk; the rescheduled task finds
     MARKER and computes.
 ``PILOTWAVE_SWEEP_TEST_LOG=FILE``
-    every chunk computation appends a line ``INDEX`` to FILE (to count recomputations).
+    every chunk computation appends a line ``INDEX PID`` to FILE (to count recomputations, and
+    to tell which process computed what).
 
 Where they act: in the test's process, ``install(monkeypatch.setattr)`` (undone after the
 test; tests/storecheck.py); in a CLI subprocess, ``python -c cli_code(args)``; in dask workers,
@@ -37,7 +38,7 @@ def before_chunk(index: int, in_worker: bool) -> None:
     log = os.environ.get(LOG)
     if log:
         with open(log, "a") as f:
-            f.write(f"{index}\n")
+            f.write(f"{index} {os.getpid()}\n")
     die = os.environ.get(DIE)
     if die and in_worker:
         target, _, marker = die.partition(":")

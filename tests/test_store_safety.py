@@ -248,7 +248,7 @@ def crowd(tmp_path, reference, n: int, delay: float) -> None:
         else:
             assert k % 2 == 0 and rc == 2 and "in use by another writer" in err, (k, rc, err)
     assert computed == 4 * missing
-    assert len(log.read_text().split()) == missing        # each missing chunk computed once
+    assert len(log.read_text().splitlines()) == missing   # each missing chunk computed once
     assert_same_bytes(store, reference)
     assert not list(tmp_path.glob(".crowd.zarr.creating-*"))
 

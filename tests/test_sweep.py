@@ -490,8 +490,16 @@ def test_a_dying_worker_costs_only_its_chunk(tmp_path, reference, monkeypatch):
     with dask.config.set({"distributed.worker.preload": ["sweep_hooks"]}):   # in every worker
         run_sweep(grid_spec(), store, chunk_size=CHUNK, scheduler="local:2", progress=False)
     assert marker.exists()            # the worker computing chunk 2 did die
-    runs = sorted(int(x) for x in log.read_text().split())
-    assert runs == [0, 1, 2, 2, 3, 4, 5]
+    dead = int(marker.read_text())
+    runs = [tuple(int(v) for v in line.split()) for line in log.read_text().splitlines()]
+    counts = {i: sum(1 for c, _ in runs if c == i) for i in range(6)}
+    assert counts[2] == 2 and all(counts[i] >= 1 for i in range(6))
+    # nothing else was recomputed, except a result the dead worker held and had not yet handed
+    # to the client (dask recomputes it; seen once in a loaded full test run): each such
+    # chunk's first run was the dead worker's
+    for i in range(6):
+        pids = [pid for c, pid in runs if c == i]
+        assert len(pids) == 1 or (i == 2 or (len(pids) == 2 and pids[0] == dead)), (i, pids, dead)
     assert_same_store(store, reference)
 
 
