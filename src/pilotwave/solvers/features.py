@@ -574,7 +574,7 @@ def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, s
     # that matters: a particle at rest costs no search)
     if t < t_window and (abs(z[1]) >= 0.1 * EXIT_MIN_AMPLITUDE
                          or abs(ynew[1]) >= 0.1 * EXIT_MIN_AMPLITUDE):
-        n_pre = slope_roots(rc, 0.0, min(1.0, (t_window - t) / h), roots, signs, 3)
+        n_pre = slope_roots(rc, 0.0, extremum_range(t, h, t_window), roots, signs, 3)
     confirming = acc[ACC_CONFIRMING, a] != 0.0
     nd = int(acc[ACC_ND, a])
     nd_big = int(acc[ACC_ND_BIG, a])

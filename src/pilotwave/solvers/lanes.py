@@ -96,8 +96,8 @@ def lane_jvp(kind, Y, i, P, j, V, m, D, k, s):
 
 # Per-lane scalars, rows after the 28 n rows of state, stages and tangent (see ``_rows``).
 S_T, S_H, S_TC, S_LF, S_LREJ, S_LNF, S_LAST, S_ACC, S_ACT, S_DONE, S_STATUS, S_NACC, S_NREJ, \
-    S_HMAX, S_LSUM, S_LTIME, S_TOK, S_HNEXT, S_TNEW, S_TCNEW, S_EXIT, S_EVENT = range(22)
-N_SCALARS = 22
+    S_HMAX, S_HNEXT, S_TNEW, S_TCNEW, S_EXIT, S_EVENT = range(19)
+N_SCALARS = 19
 
 
 def lane_token(lanes: int) -> tuple[float, ...]:
@@ -168,9 +168,6 @@ def _refill(W, l, lanes, n, rhs, jvp, y0, p, h_max, opts, z, k1, v, v1, work, fw
     W[s + S_NACC * lanes] = 0.0
     W[s + S_NREJ * lanes] = 0.0
     W[s + S_HMAX * lanes] = h_max
-    W[s + S_LSUM * lanes] = 0.0
-    W[s + S_LTIME * lanes] = 0.0
-    W[s + S_TOK * lanes] = 1.0
     W[s + S_EXIT * lanes] = 0.0
 
 
@@ -290,9 +287,6 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
                 j = idx[l]
                 for i in range(n):
                     Y[j, i] = W[(Z + i) * lanes + l]
-                acc[F.ACC_LYAP_SUM, l] = W[s + S_LSUM * lanes]
-                acc[F.ACC_LYAP_TIME, l] = W[s + S_LTIME * lanes]
-                acc[F.ACC_TANGENT_OK, l] = W[s + S_TOK * lanes]
                 F.features_finish(acc, dring, l, FEATS, j, RINGS, Y[j, 0],
                                   W[s + S_STATUS * lanes], W[s + S_NACC * lanes],
                                   W[s + S_NREJ * lanes], W[s + S_T * lanes], opts)
@@ -473,7 +467,8 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
                                      W[s + S_LAST * lanes] != 0.0, opts, FEATS_b, RINGS_b, j,
                                      roots_b, signs_b, WL[j])
             W[s + S_EXIT * lanes] = 1.0 if exited else 0.0
-        # ---- renormalise the tangent vectors of the accepted lanes (before t and h move on)
+        # ---- renormalise the tangent vectors of the accepted lanes (before t and h move on);
+        # the Lyapunov sums are the accumulator's rows (reset by ``features.features_start``)
         if with_lyapunov:
             for l in range(lanes):
                 s = S * lanes + l
@@ -487,13 +482,13 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
                     nrm += vi * vi
                 lsum, ltime, ok, scale = F.tangent_growth(
                     math.sqrt(nrm), W[s + S_T * lanes], W[s + S_TNEW * lanes],
-                    W[s + S_H * lanes], opts.t_window, W[s + S_LSUM * lanes],
-                    W[s + S_LTIME * lanes],
-                    W[s + S_TOK * lanes] != 0.0)
+                    W[s + S_H * lanes], opts.t_window, W[(A + F.ACC_LYAP_SUM) * lanes + l],
+                    W[(A + F.ACC_LYAP_TIME) * lanes + l],
+                    W[(A + F.ACC_TANGENT_OK) * lanes + l] != 0.0)
                 if accept:
-                    W[s + S_LSUM * lanes] = lsum
-                    W[s + S_LTIME * lanes] = ltime
-                    W[s + S_TOK * lanes] = 1.0 if ok else 0.0
+                    W[(A + F.ACC_LYAP_SUM) * lanes + l] = lsum
+                    W[(A + F.ACC_LYAP_TIME) * lanes + l] = ltime
+                    W[(A + F.ACC_TANGENT_OK) * lanes + l] = 1.0 if ok else 0.0
                     for i in range(n):
                         W[(V + i) * lanes + l] *= scale
                         W[(VK + i) * lanes + l] *= scale
