@@ -326,6 +326,21 @@ def test_overlays_follow_the_closed_forms():
     assert sorted(ys[0] for ys in out["ys"]) == [-3.0, 3.0]
 
 
+def test_a_redraw_of_the_same_grid_sends_only_the_values():
+    from pilotwave.explore.figures import (HOVERED, IMAGE_GEOMETRY, empty_image, image_data,
+                                           same_geometry)
+
+    xc, yc = np.linspace(0.0, 1.0, 4), np.linspace(2.0, 3.0, 3)
+    vals = {n: np.zeros((4, 3)) for n in HOVERED}
+    first = image_data(vals["behavior"], vals, xc, yc)
+    later = image_data(vals["behavior"] + 1.0, {n: v + 1.0 for n, v in vals.items()}, xc, yc)
+    assert set(IMAGE_GEOMETRY) < set(first) and same_geometry(first, later)
+    assert not same_geometry(empty_image(), first)      # a new job's first snapshot: all of it
+    assert not same_geometry(first, image_data(vals["behavior"], vals, xc, yc + 0.5))
+    wider = {n: np.zeros((5, 3)) for n in HOVERED}
+    assert not same_geometry(first, image_data(wider["behavior"], wider, np.linspace(0, 1, 5), yc))
+
+
 def test_a_stores_commands_reproduce_it(tmp_path):
     """The page's `pilotwave sweep` command of a store (built from its spec, options that
     differ from the defaults included) writes the same sweep; its `classify` command of a

@@ -26,6 +26,7 @@ CLASS_NAMES = [b.name for b in Behavior]
 COLOUR_LABELS = {"behavior": "behaviour", "speed": "|<X>|", "lyapunov": "Lyapunov exponent",
                  "period": "period"}
 HOVERED = ("behavior", "speed", "lyapunov", "period")
+IMAGE_GEOMETRY = ("x", "y", "dw", "dh", "xc", "yc")   # image columns fixed by the grid
 MAP_FRAME = 420          # px, width and height of the map's frame (the browser test relies on it)
 MAP_BORDER = 70          # px, left and bottom borders (fixed so a cell's pixel is known)
 TOOLS = "pan,wheel_zoom,box_zoom,reset"
@@ -109,6 +110,14 @@ def image_data(colour: np.ndarray, hovered: Mapping[str, np.ndarray], xc: np.nda
                              "dw": [x1 - x0], "dh": [y1 - y0], "xc": [X], "yc": [Y]}
     data.update({n: [np.ascontiguousarray(hovered[n].T)] for n in HOVERED})
     return data
+
+
+def same_geometry(shown: Mapping[str, list], data: Mapping[str, list]) -> bool:
+    """True when the image source's ``shown`` data already holds ``data``'s grid (the columns
+    ``IMAGE_GEOMETRY``): a later snapshot of the same map then sends only the values."""
+    return shown.keys() == data.keys() and all(
+        len(shown[k]) == len(data[k]) == 1 and np.array_equal(shown[k][0], data[k][0])
+        for k in IMAGE_GEOMETRY)
 
 
 def overlay_lines(x: str, y: str, fixed: Mapping[str, float], model: str, ic: str,

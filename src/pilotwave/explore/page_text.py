@@ -12,6 +12,10 @@ from ..plot.trajectory import decimate
 from .command import classify_command, sweep_command
 from .request import AXES, COLOURS, DEFAULTS, ICS, MODELS, PRESETS, WAVES
 
+# the form's fields, top to bottom
+FORM_FIELDS = ("model", "wave", "modes", "decay", "ic", "x_axis", "x_min", "x_max", "y_axis",
+               "y_min", "y_max", "resolution", "A", "B", "sigma", "r", "x0", "X0", "t_end",
+               "preset", "colour")
 LABELS = {"x_min": "horizontal min", "x_max": "horizontal max", "y_min": "vertical min",
           "y_max": "vertical max", "resolution": "resolution (points per axis, <= 256)",
           "x0": "x0 (custom IC; blank: pi/B)", "X0": "X0 (custom IC)", "t_end": "t_end",

@@ -28,10 +28,11 @@ from . import figures as F
 from .jobs import GATE, MapRunner, MapSnapshot
 from .snapshots import LatestSnapshot
 from .orbit import Orbit, compute_orbit
-from .request import DEFAULTS, MapRequest, parse_form
+from .request import MapRequest, parse_form
 from .stored import StoredMap
 from .export import map_dataset, map_png, save_store
-from .page_text import (CHOICES, LABELS, commands_html, counts_text, display_values,
+from .form import Form
+from .page_text import (commands_html, counts_text, display_values,
                         initial_form, point_text, status_text, text, thin)
 
 
@@ -58,28 +59,8 @@ class ExploreView:
 
     # -- building ------------------------------------------------------------------------
     def _build(self) -> None:
-        self.fields: dict[str, Any] = {}
-        self.errors: dict[str, pn.pane.HTML] = {}
-        controls = [pn.pane.HTML("<h2 style='margin:0'>pilotwave explore</h2>")]
-        for name in ("model", "wave", "modes", "decay", "ic", "x_axis", "x_min", "x_max",
-                     "y_axis", "y_min", "y_max", "resolution", "A", "B", "sigma", "r", "x0",
-                     "X0", "t_end", "preset", "colour"):
-            label = LABELS.get(name, name)
-            if name in CHOICES:
-                options = list(CHOICES[name])
-                w = pn.widgets.Select(name=label, options=options, width=260,
-                                      value=self.initial[name] if self.initial[name] in options
-                                      else DEFAULTS[name],
-                                      css_classes=[f"pw-field-{name}"])
-            else:
-                w = pn.widgets.TextInput(name=label, value=self.initial[name], width=260,
-                                         css_classes=[f"pw-field-{name}"])
-            w.param.watch(partial(self._changed, name), "value")
-            err = pn.pane.HTML("", css_classes=[f"pw-error-{name}"], styles={"color": "#b00020"},
-                               margin=(0, 10))
-            self.fields[name], self.errors[name] = w, err
-            controls += [w, err]
-        self.controls = pn.Column(*controls, width=290, scroll=True, height=900)
+        self.form = Form(self.initial, self._changed)
+        self.fields = self.form.fields
 
         (self.map_fig, self.map_src, self.mappers, self.bar, self.lines,
          self.sel_src) = F.map_figure()
@@ -122,26 +103,22 @@ class ExploreView:
         self.wave_box = pn.Column(pn.pane.Bokeh(self.wave_fig), self.wave_time, visible=False)
         right = pn.Column(self.cell, self.summary, pn.pane.Bokeh(self.x_fig), pn.pane.Bokeh(self.v_fig),
                           pn.Row(*(pn.pane.Bokeh(p) for p, _ in self.phase)), self.wave_box)
-        self.layout = pn.Row(self.controls, middle, right)
-        self._sync_visibility()
+        self.layout = pn.Row(self.form.column, middle, right)
 
     def panel(self) -> pn.Row:
         return self.layout
 
     # -- the form ------------------------------------------------------------------------
-    def form(self) -> dict[str, str]:
-        return {k: str(w.value) for k, w in self.fields.items()}
-
     def _later(self, fn) -> None:
         """Run ``fn`` on the next tick of the event loop, holding the document lock: Panel
         watchers may run without it, and the Bokeh models may only change with it."""
         self.doc.add_next_tick_callback(fn)
 
-    def _changed(self, name: str, event: Any) -> None:
+    def _changed(self, name: str) -> None:
         self._later(partial(self._apply, name))
 
     def _apply(self, name: str) -> None:
-        self._sync_visibility()
+        self.form.sync_visibility()
         if name == "colour":
             self._redraw()
             return
@@ -149,23 +126,11 @@ class ExploreView:
             return
         self.request_map()
 
-    def _sync_visibility(self) -> None:
-        multi = self.fields["model"].value == "multimode"
-        custom = self.fields["ic"].value == "custom"
-        for n in ("wave", "modes", "decay"):
-            self.fields[n].visible = multi
-        for n in ("x0", "X0"):
-            self.fields[n].visible = custom
-        swept = {self.fields["x_axis"].value, self.fields["y_axis"].value}
-        for n in ("A", "B", "sigma", "r", "x0", "X0"):
-            self.fields[n].disabled = n in swept
-
     def request_map(self) -> None:
         """Check the form; start the map it asks for (cancelling the running one), or show
         what is wrong beside each bad field and compute nothing."""
-        req, errors = parse_form(self.form())
-        for name, pane in self.errors.items():
-            pane.object = text(html.escape(errors.get(name, "")))
+        req, errors = parse_form(self.form.values())
+        self.form.show_errors(errors)
         if req is None:
             self.runner.cancel()
             self.status.object = text("<b style='color:#b00020'>not computed</b>: fix the "
@@ -241,8 +206,12 @@ class ExploreView:
             return
         colour = self.fields["colour"].value
         values = self.shown["values"]
-        self.map_src.data = F.image_data(values[colour], values, self.shown["xc"],
-                                         self.shown["yc"])
+        data = F.image_data(values[colour], values, self.shown["xc"], self.shown["yc"])
+        if F.same_geometry(self.map_src.data, data):
+            # a later snapshot of the same grid: send the browser the values only
+            self.map_src.data.update({k: v for k, v in data.items() if k not in F.IMAGE_GEOMETRY})
+        else:
+            self.map_src.data = data
         F.set_colouring(self.map_image, self.mappers, self.bar, colour, values[colour])
 
     # -- a store ------------------------------------------------------------------------------
@@ -443,5 +412,3 @@ class ExploreView:
             self.doc.add_next_tick_callback(partial(setattr, self.save_msg, "object", text(msg)))
 
         threading.Thread(target=work, name="pilotwave-save", daemon=True).start()
-
-
