@@ -52,7 +52,8 @@ def start_server() -> tuple[subprocess.Popen, str, float, float]:
     url = re.search(r"(http://\S+/)", line).group(1)
     while True:
         try:
-            with urllib.request.urlopen(url, timeout=30) as r:
+            # a one-cell page: every request of the app page starts its map
+            with urllib.request.urlopen(url + "?resolution=1", timeout=30) as r:
                 if r.status == 200:
                     break
         except OSError:

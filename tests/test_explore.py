@@ -424,3 +424,10 @@ def test_snapshots_are_drawn_latest_only_and_throttled():
     skipped.put({"job": 3, "last": False, "n": 7})        # nothing was drawn: no throttle yet
     doc.run_ticks()
     assert not doc.timers
+    held, drawn = LatestSnapshot(doc, lambda d: drawn.append(d["n"]) or True, held=True), []
+    for n in (8, 9):                                      # computed before the page has loaded
+        held.put({"job": 1, "last": n == 9, "n": n})
+        doc.run_ticks()
+    assert drawn == [] and not doc.timers
+    held.release()
+    assert drawn == [9]                                   # the page loaded: the latest at once

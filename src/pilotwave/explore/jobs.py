@@ -237,6 +237,11 @@ class MapRunner:
     def current(self) -> int:
         return self._count
 
+    def cancelled(self) -> bool:
+        """True when the latest job was cancelled (it may still be finishing its chunk)."""
+        with self._lock:
+            return self._job is not None and self._job.token.cancelled
+
     def wait(self, timeout: float | None = None) -> bool:
         """Block until the latest job has ended (tests); True if it did."""
         t = self._thread

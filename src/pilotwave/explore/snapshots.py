@@ -5,6 +5,8 @@ server's event loop and the browser CPU that the map's kernel, on the same cores
 have (benchmarks/RESULTS.md: Chromium took 0.6-1.25 of the 2 cores while each snapshot was
 drawn). So the event loop draws only the latest snapshot, at most once per REDRAW_S, except a
 new job's first snapshot and a job's last one (finished, cancelled or failed), drawn at once.
+A mailbox made ``held`` keeps the latest snapshot undrawn until ``release``: the page's first
+map is computed while the browser loads the page, and drawn once it has loaded.
 """
 
 from __future__ import annotations
@@ -21,8 +23,9 @@ class LatestSnapshot:
     which calls ``draw(data)``; ``draw`` returns False when it did not draw (a superseded job)."""
 
     def __init__(self, doc, draw: Callable[[dict[str, Any]], bool],
-                 redraw_s: float = REDRAW_S) -> None:
+                 redraw_s: float = REDRAW_S, held: bool = False) -> None:
         self.doc = doc
+        self.held = held
         self.draw = draw
         self.redraw_s = redraw_s
         self._lock = threading.Lock()
@@ -41,8 +44,15 @@ class LatestSnapshot:
             self._pending = data
         self.doc.add_next_tick_callback(self._take)
 
+    def release(self) -> None:
+        """Event loop: end ``held``, drawing the snapshot that waited, if any."""
+        self.held = False
+        self._take()
+
     def _take(self) -> None:
         """Event loop: draw the pending snapshot if it is due, else set a timer for when it is."""
+        if self.held:
+            return
         wait = self._last_draw + self.redraw_s - time.monotonic()
         with self._lock:
             data = self._pending

@@ -35,6 +35,7 @@ from .form import Form
 from .page_text import (commands_html, counts_text, display_values,
                         initial_form, point_text, status_text, text, thin)
 
+UNSEEN_S = 6.0   # a page's first map is stopped if the browser has not loaded the page by then
 
 
 class ExploreView:
@@ -48,14 +49,33 @@ class ExploreView:
         self.selected: dict[str, float] | None = None
         self.orbit: Orbit | None = None
         self._orbit_count = 0
-        self.snapshots = LatestSnapshot(self.doc, self._draw_snapshot)
+        self.snapshots = LatestSnapshot(self.doc, self._draw_snapshot, held=store is None)
+        self._page_seen = False
         self.runner = MapRunner(self._publish)
         self.initial = initial_form(pn.state.session_args or {})
         self._build()
         if self.stored is not None:
             self._show_store()
-        else:   # once the page is served: the map's first snapshot then has a session to go to
-            pn.state.onload(self.request_map)
+        else:
+            # the first map is computed while the browser loads the page (~1.3 s of a
+            # 64 x 64 map's ~10) and drawn once it has loaded (``_page_loaded``); a request
+            # that never becomes a page (a readiness probe, a link preview) stops after UNSEEN_S
+            self.request_map()
+            pn.state.onload(self._page_loaded)
+            self.doc.add_timeout_callback(self._drop_if_unseen, int(1000 * UNSEEN_S))
+
+    def _page_loaded(self) -> None:
+        """Event loop, the browser's page is ready: draw the map computed so far (or start it
+        again if ``_drop_if_unseen`` stopped it)."""
+        dropped = not self._page_seen and self.runner.cancelled()
+        self._page_seen = True
+        if dropped:
+            self.request_map()
+        self.snapshots.release()
+
+    def _drop_if_unseen(self) -> None:
+        if not self._page_seen:
+            self.runner.cancel()
 
     # -- building ------------------------------------------------------------------------
     def _build(self) -> None:
