@@ -37,22 +37,13 @@ def url_of(host: str, port: int) -> str:
 
 def warm_up() -> None:
     """Load the compiled kernels from numba's cache (or compile them) before the first map,
-    on a thread, through the app's kernel gate."""
-    # imported here: Panel and Bokeh (heavy, optional: pilotwave[explore]) load only when the app
-    # starts
-    import numpy as np
-
-    from ..analysis import RunConfig, evaluate_points
+    on a thread, through the app's kernel gate: a map's kernel, then a clicked cell's."""
+    from ..warmup import warm
     from .jobs import GATE
 
-    from ..model import Params
-    from ..simulation import trajectory
-
-    with GATE.background():   # the map's kernel, then the one of a clicked cell's samples
-        evaluate_points({"A": np.array([1.0]), "B": np.array([5.0]), "sigma": np.array([8.0]),
-                         "r": np.array([15.0])}, RunConfig(t_end=1.0, dt_out=0.01),
-                        kernel="lanes")   # a map's kernel (one point alone would run "rows")
-        trajectory(Params(8.0, 15.0, 1.0, 5.0), t_end=1.0, dt_out=0.01)
+    with GATE.background():
+        warm("lanes-full")
+        warm("rows-full")
 
 
 def make_server(store: Path | None, host: str, port: int):

@@ -17,6 +17,7 @@ from ..config import PRESET, T_END
 from ..errors import ParameterError
 from ..model import Params
 from ..simulation import simulate
+from ..warmup import CompileAhead
 from .recipes import FIGURES, Figure, MapPanel
 from .runner import (BAR_STEPS, MIN_CHUNK, STORE_DIR, Options, chunk_size_for,  # noqa: F401
                      clip_range, curve, dip_and_peak, note, run_map, run_trajectory,
@@ -266,10 +267,19 @@ def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = 
         if not bar_is_live():
             note(opts, f"{current[0]}: kernels compiled in {s:.0f} s")
 
-    with on_compile(compiling, compiled):
+    # on a cold cache, the kernels compile in worker processes, two at a time, while the
+    # first figures are drawn (a cluster's workers compile their own)
+    needs = [w for name in names for w in warmups_of(name)] if scheduler is None else []
+    with on_compile(compiling, compiled), CompileAhead(needs) as ahead:
+        if ahead.running:
+            note(opts, f"compiling {len(ahead.running)} kernels ahead, in parallel (once; later "
+                 f"runs load them from the disk cache): {', '.join(ahead.running)}")
         for name in names:
             current[0] = name
             t0 = time.perf_counter()
+            waited = ahead.wait(warmups_of(name))
+            if waited >= 1.0:
+                note(opts, f"{name}: waited {waited:.0f} s for its kernels to compile")
             fig = BUILDERS[name](FIGURES[name], opts)
             add_suptitle(fig, f"{name}: {FIGURES[name].caption}")
             paths = []
@@ -293,6 +303,14 @@ def reproduce(out: str | Path, *, quick: bool = False, only: list[str] | None = 
 
 
 REPORT_NAME = "report.md"
+
+
+def warmups_of(name: str) -> list[str]:
+    """The kernels (``warmup`` names) that drawing figure ``name`` runs: the one-trajectory
+    kernel (trajectory panels, the report's points) and the lane kernel of each map panel's
+    model."""
+    maps = [f"lanes-{p.model}" for p in FIGURES[name].panels if isinstance(p, MapPanel)]
+    return list(dict.fromkeys(["rows-full", *maps]))
 
 
 def add_suptitle(fig, text: str) -> None:
