@@ -61,6 +61,17 @@ def start_server() -> tuple[subprocess.Popen, str, float, float]:
     return proc, url, t_url, time.perf_counter() - t0
 
 
+def launch_browser(pw):
+    """Headless system Chromium in a fresh profile (a Playwright browser context)."""
+    import tempfile
+
+    from test_explore_browser import CHROMIUM, CHROMIUM_ARGS
+
+    return pw.chromium.launch_persistent_context(
+        tempfile.mkdtemp(prefix="pw-bench-"), executable_path=CHROMIUM, args=CHROMIUM_ARGS,
+        headless=True, viewport={"width": 1500, "height": 1000})
+
+
 def B_cell(B: float, n: int = 64) -> str:
     """The B of the cell containing B, as the orbit panel prints it (``:g``)."""
     import numpy as np
@@ -115,18 +126,14 @@ def main() -> None:
         print(uptime())
         return
     from playwright.sync_api import sync_playwright
-    from test_explore_browser import CHROMIUM, CHROMIUM_ARGS, click_cell, wait_text
+    from test_explore_browser import click_cell, wait_text
 
     print(uptime())
     rows = []
     proc, url, t_url, t_page = start_server()
     try:
         with sync_playwright() as pw:
-            import tempfile
-
-            ctx = pw.chromium.launch_persistent_context(
-                tempfile.mkdtemp(prefix="pw-bench-"), executable_path=CHROMIUM,
-                args=CHROMIUM_ARGS, headless=True, viewport={"width": 1500, "height": 1000})
+            ctx = launch_browser(pw)
             page = ctx.new_page()
             t0 = time.perf_counter()
             page.goto(url + "?resolution=5&" + GRID, wait_until="domcontentloaded")

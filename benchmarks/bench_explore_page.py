@@ -19,12 +19,11 @@ import os
 import re
 import signal
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_explore import GRID, start_server, uptime  # noqa: E402
+from bench_explore import GRID, launch_browser, start_server, uptime  # noqa: E402
 
 METRICS = ("TaskDuration", "ScriptDuration", "RecalcStyleDuration", "RecalcStyleCount")
 
@@ -49,18 +48,15 @@ def main() -> None:
     ap.add_argument("--loads", type=int, default=3)
     ap.add_argument("--grid", type=int, default=64)
     args = ap.parse_args()
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     from playwright.sync_api import sync_playwright
-    from test_explore_browser import CHROMIUM, CHROMIUM_ARGS, wait_text
+    from test_explore_browser import wait_text
 
     print(uptime())
     proc, url, _, _ = start_server()
     rows = []
     try:
         with sync_playwright() as pw:
-            ctx = pw.chromium.launch_persistent_context(
-                tempfile.mkdtemp(prefix="pw-bench-"), executable_path=CHROMIUM,
-                args=CHROMIUM_ARGS, headless=True, viewport={"width": 1500, "height": 1000})
+            ctx = launch_browser(pw)
             page = ctx.new_page()
             cdp = ctx.new_cdp_session(page)
             cdp.send("Performance.enable")
