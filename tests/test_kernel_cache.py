@@ -112,3 +112,36 @@ def test_small_batches_run_the_one_trajectory_kernel(rows):
     assert kernel_for("auto", full.rhs, SMALL_BATCH, full.dim) == "lanes"
     assert kernel_for("auto", multi.rhs, SMALL_BATCH, multi.dim) == "scalar"
     assert kernel_for("lanes", full.rhs, rows, full.dim) == "lanes"
+
+
+RACER = """
+import sys, time
+import pilotwave.solvers      # installs the index lock (solvers/cache.py)
+from numba.core.caching import IndexDataCacheFile
+f = IndexDataCacheFile(sys.argv[1], "f", "stamp")
+while time.time() < float(sys.argv[3]):
+    pass
+for i in range(150):
+    f.save((sys.argv[2], i), (sys.argv[2], i))
+"""
+
+
+def _env_with_src() -> dict[str, str]:
+    """This process's environment, with the pilotwave it imports first on the path."""
+    src = str(Path(pilotwave.__file__).resolve().parents[1])
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]))
+
+
+def test_two_processes_saving_overloads_at_once_keep_every_one_and_its_own_code(tmp_path):
+    """numba's unlocked save lost ~130 of 300 entries to this race and mapped 2-6 keys to another
+    key's data (three trials, benchmarks/RESULTS.md); under the lock every key keeps its own."""
+    from numba.core.caching import IndexDataCacheFile
+
+    start = time.time() + 3.0
+    procs = [subprocess.Popen([sys.executable, "-c", RACER, str(tmp_path), who, str(start)],
+                              env=_env_with_src()) for who in "ab"]
+    assert [p.wait(timeout=120) for p in procs] == [0, 0]
+    f = IndexDataCacheFile(str(tmp_path), "f", "stamp")
+    keys = set(f._load_index())
+    assert keys == {(w, i) for w in "ab" for i in range(150)}
+    assert all(f.load(k) == k for k in keys)

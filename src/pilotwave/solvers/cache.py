@@ -13,6 +13,15 @@ e.g. a read-only install) locators, with a stamp that adds a hash of every sourc
 kernel's index stale, wherever it lives, and numba recompiles; identical sources (a reinstall
 of the same version, which rewrites the files with new times) keep the cache.
 
+Across processes: numba's ``IndexDataCacheFile.save`` reads the index, picks the first free
+data-file number and writes the index, then the data, with no lock. Two processes saving two
+different overloads of one function at once (the low-memory and the full model's lane kernel,
+compiled by ``reproduce``'s two warm-up workers, ``pilotwave/warmup.py``) can both pick
+``.1.nbc``: the index then names one key and the file holds the other's machine code, which a
+later process would load for the wrong signature. ``install`` also wraps ``save`` and ``load``
+in a lock on a file beside the index (``fcntl.flock``: exclusive to save, shared to load;
+where there is no ``fcntl``, or the lock file cannot be made, numba's own behaviour).
+
 When: ``install`` only registers the locators, at import (numba fixes a function's locator when
 its decorator runs, so this must precede the first ``cache=True`` decorator); it reads and
 deletes nothing. The sources are hashed when a kernel is first looked up in the cache.
@@ -27,12 +36,15 @@ their cache entries on those functions' identities, random per process unless se
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import inspect
+import os
 import sys
 import time
 from pathlib import Path
+from typing import Iterator
 
 PACKAGES = ("numerics", "solvers", "model")
 ROOT = Path(__file__).resolve().parent.parent
@@ -75,8 +87,43 @@ def _stamped(base):
     return Stamped
 
 
+@contextlib.contextmanager
+def _index_lock(index_path: str, exclusive: bool) -> Iterator[None]:
+    """Hold an ``flock`` on ``index_path + ".lock"`` (nothing where that is impossible)."""
+    try:
+        import fcntl
+        fd = os.open(index_path + ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield
+    finally:
+        os.close(fd)        # releases the lock
+
+
+def _locked(method, exclusive: bool):
+    @functools.wraps(method)
+    def under_lock(self, *args):
+        with _index_lock(self._index_path, exclusive):
+            return method(self, *args)
+
+    under_lock.pilotwave_locked = True
+    return under_lock
+
+
+def lock_index_files(cls) -> None:
+    """Make ``cls`` (numba's ``IndexDataCacheFile``) save under an exclusive lock and load under
+    a shared one (once)."""
+    if not getattr(cls.save, "pilotwave_locked", False):
+        cls.save = _locked(cls.save, exclusive=True)
+        cls.load = _locked(cls.load, exclusive=False)
+
+
 def install() -> bool:
-    """Put the stamped locators first in numba's list (once); True when they are in place."""
+    """Put the stamped locators first in numba's list, and the index lock on numba's cache
+    files (once); True when they are in place."""
     try:
         from numba.core import caching as C
         impl = C.CacheImpl if hasattr(C, "CacheImpl") else C._CacheImpl   # numba >= / < 0.61
@@ -85,6 +132,8 @@ def install() -> bool:
                                    "UserWideCacheLocator"))
     except (ImportError, AttributeError):  # pragma: no cover - another numba
         return False
+    if hasattr(C, "IndexDataCacheFile"):
+        lock_index_files(C.IndexDataCacheFile)
     if any(getattr(c, "__name__", "").startswith("Pilotwave") for c in impl._locator_classes):
         return True
     impl._locator_classes = [_stamped(b) for b in bases] + list(impl._locator_classes)
