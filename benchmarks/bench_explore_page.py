@@ -30,17 +30,16 @@ METRICS = ("TaskDuration", "ScriptDuration", "RecalcStyleDuration", "RecalcStyle
 
 def chromium_cpu_s() -> float:
     """User + system CPU seconds of every running Chromium process."""
-    total = 0
+    from test_explore_browser import cpu_seconds
+
+    total = 0.0
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
-            if "chrom" not in Path(f"/proc/{pid}/cmdline").read_text():
-                continue
-            stat = Path(f"/proc/{pid}/stat").read_text()
-        except OSError:
+            if "chrom" in Path(f"/proc/{pid}/cmdline").read_text():
+                total += cpu_seconds(pid)
+        except OSError:       # the process ended meanwhile
             continue
-        fields = stat[stat.rindex(")") + 2:].split()
-        total += int(fields[11]) + int(fields[12])
-    return total / os.sysconf("SC_CLK_TCK")
+    return total
 
 
 def main() -> None:

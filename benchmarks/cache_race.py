@@ -12,18 +12,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
-RACER = """
-import sys, time
-if sys.argv[4] == "lock":
-    import pilotwave.solvers      # installs the index lock
-from numba.core.caching import IndexDataCacheFile
-f = IndexDataCacheFile(sys.argv[1], "f", "stamp")
-while time.time() < float(sys.argv[3]):
-    pass
-for i in range(150):
-    f.save((sys.argv[2], i), (sys.argv[2], i))
-"""
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_kernel_cache import RACER  # noqa: E402  (the writer script the test runs)
 
 
 def main() -> None:

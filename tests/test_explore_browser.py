@@ -315,7 +315,8 @@ def test_other_models_map_and_click(browser, model, query):
     assert "Traceback" not in err
 
 
-def _cpu_seconds(pid: int) -> float:
+def cpu_seconds(pid: int | str) -> float:
+    """User + system CPU seconds of process ``pid`` so far (/proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
@@ -332,21 +333,21 @@ def test_a_request_that_never_becomes_a_page_stops_its_map():
     try:
         deadline = time.time() + FIRST_MAP_S     # the server's own warm-up (compiling, if cold)
         while time.time() < deadline:
-            c0 = _cpu_seconds(server.proc.pid)
+            c0 = cpu_seconds(server.proc.pid)
             time.sleep(0.5)
-            if _cpu_seconds(server.proc.pid) - c0 < 0.05:
+            if cpu_seconds(server.proc.pid) - c0 < 0.05:
                 break
         with urllib.request.urlopen(server.url + "?resolution=128", timeout=60) as r:
             assert r.status == 200
         time.sleep(2.0)
-        c0 = _cpu_seconds(server.proc.pid)
+        c0 = cpu_seconds(server.proc.pid)
         time.sleep(1.0)
-        busy = _cpu_seconds(server.proc.pid) - c0
+        busy = cpu_seconds(server.proc.pid) - c0
         assert busy > 0.5, "the map did not start with the document"
         time.sleep(UNSEEN_S)
-        c0 = _cpu_seconds(server.proc.pid)
+        c0 = cpu_seconds(server.proc.pid)
         time.sleep(1.5)
-        assert _cpu_seconds(server.proc.pid) - c0 < 0.3, "the unseen page's map kept running"
+        assert cpu_seconds(server.proc.pid) - c0 < 0.3, "the unseen page's map kept running"
     finally:
         code, _, err = server.stop()
     assert code == 0, err

@@ -114,9 +114,12 @@ def test_small_batches_run_the_one_trajectory_kernel(rows):
     assert kernel_for("lanes", full.rhs, rows, full.dim) == "lanes"
 
 
+# argv: cache dir, writer name, start time, "lock" (import pilotwave: its index lock) or not;
+# also run by benchmarks/cache_race.py
 RACER = """
 import sys, time
-import pilotwave.solvers      # installs the index lock (solvers/cache.py)
+if sys.argv[4] == "lock":
+    import pilotwave.solvers      # installs the index lock (solvers/cache.py)
 from numba.core.caching import IndexDataCacheFile
 f = IndexDataCacheFile(sys.argv[1], "f", "stamp")
 while time.time() < float(sys.argv[3]):
@@ -138,7 +141,7 @@ def test_two_processes_saving_overloads_at_once_keep_every_one_and_its_own_code(
     from numba.core.caching import IndexDataCacheFile
 
     start = time.time() + 3.0
-    procs = [subprocess.Popen([sys.executable, "-c", RACER, str(tmp_path), who, str(start)],
+    procs = [subprocess.Popen([sys.executable, "-c", RACER, str(tmp_path), who, str(start), "lock"],
                               env=_env_with_src()) for who in "ab"]
     assert [p.wait(timeout=120) for p in procs] == [0, 0]
     f = IndexDataCacheFile(str(tmp_path), "f", "stamp")

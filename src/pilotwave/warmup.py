@@ -94,7 +94,6 @@ class CompileAhead:
     def __init__(self, needs: list[str], workers: int | None = None) -> None:
         self.pending: dict[str, subprocess.Popen] = {}
         self.procs: list[subprocess.Popen] = []
-        self.t0 = time.perf_counter()
         if not needs or kernels_are_cached():
             return
         for names in plan(needs, workers or os.cpu_count() or 1):

@@ -40,9 +40,6 @@ class Form:
     def values(self) -> dict[str, str]:
         return {k: str(w.value) for k, w in self.fields.items()}
 
-    def __getitem__(self, name: str) -> Any:
-        return self.fields[name].value
-
     def sync_visibility(self) -> None:
         """Multimode fields for the multimode model, x0 and X0 for a custom IC, the swept
         quantities disabled."""
