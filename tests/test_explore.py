@@ -380,8 +380,9 @@ def test_missing_panel_is_a_one_line_error():
 
 
 def test_snapshots_are_drawn_latest_only_and_throttled():
-    """The page draws a map's first snapshot and its last at once, others at most once per
-    redraw_s and only the latest; a snapshot that comes too soon is drawn by a timer."""
+    """The page draws a map's first snapshot, the first of each completed level and its last at
+    once, others at most once per redraw_s and only the latest; a snapshot that comes too soon
+    is drawn by a timer."""
     from pilotwave.explore.snapshots import LatestSnapshot
 
     class Doc:
@@ -401,32 +402,39 @@ def test_snapshots_are_drawn_latest_only_and_throttled():
 
     doc, drawn = Doc(), []
     box = LatestSnapshot(doc, lambda d: drawn.append(d["n"]) or True, redraw_s=60.0)
-    box.put({"job": 1, "last": False, "n": 1})
+    box.put({"job": 1, "level": 4, "last": False, "n": 1})
     doc.run_ticks()
     assert drawn == [1]                                   # a new job's first snapshot: at once
-    box.put({"job": 1, "last": False, "n": 2})
-    box.put({"job": 1, "last": False, "n": 3})
+    box.put({"job": 1, "level": 4, "last": False, "n": 2})
+    box.put({"job": 1, "level": 4, "last": False, "n": 3})
     doc.run_ticks()
     assert drawn == [1] and len(doc.timers) == 1          # too soon: one timer, nothing drawn
     assert 0 < doc.timers[0][1] <= 60_000
     box._last_draw -= 61.0                                # the timer fires when redraw_s is up
     doc.timers.pop()[0]()
     assert drawn == [1, 3]                                # only the latest
-    box.put({"job": 1, "last": True, "n": 4})
+    box.put({"job": 1, "level": 2, "last": False, "n": 30})
     doc.run_ticks()
-    assert drawn == [1, 3, 4]                             # the last snapshot: at once
-    box.put({"job": 2, "last": False, "n": 5})
+    assert drawn == [1, 3, 30] and not doc.timers         # a level completed: at once
+    box.put({"job": 1, "level": 2, "last": False, "n": 31})
     doc.run_ticks()
-    assert drawn == [1, 3, 4, 5]                          # a new job: at once
+    assert drawn == [1, 3, 30] and len(doc.timers) == 1   # the same level again: throttled
+    doc.timers.pop()
+    box.put({"job": 1, "level": 4, "last": True, "n": 4})
+    doc.run_ticks()
+    assert drawn == [1, 3, 30, 4]                         # the last snapshot: at once
+    box.put({"job": 2, "level": 4, "last": False, "n": 5})
+    doc.run_ticks()
+    assert drawn == [1, 3, 30, 4, 5]                      # a new job: at once
     skipped = LatestSnapshot(doc, lambda d: False, redraw_s=60.0)
-    skipped.put({"job": 3, "last": False, "n": 6})
+    skipped.put({"job": 3, "level": 4, "last": False, "n": 6})
     doc.run_ticks()
-    skipped.put({"job": 3, "last": False, "n": 7})        # nothing was drawn: no throttle yet
+    skipped.put({"job": 3, "level": 4, "last": False, "n": 7})        # nothing was drawn: no throttle yet
     doc.run_ticks()
     assert not doc.timers
     held, drawn = LatestSnapshot(doc, lambda d: drawn.append(d["n"]) or True, held=True), []
     for n in (8, 9):                                      # computed before the page has loaded
-        held.put({"job": 1, "last": n == 9, "n": n})
+        held.put({"job": 1, "level": 4, "last": n == 9, "n": n})
         doc.run_ticks()
     assert drawn == [] and not doc.timers
     held.release()

@@ -102,14 +102,21 @@ def empty_image() -> dict[str, list]:
 
 def image_data(colour: np.ndarray, hovered: Mapping[str, np.ndarray], xc: np.ndarray,
                yc: np.ndarray) -> dict[str, list]:
-    """The image source's row: arrays (n_x, n_y) transposed to Bokeh's (rows = y)."""
+    """The image source's row: arrays (n_x, n_y) transposed to Bokeh's (rows = y). The values
+    go as float32 (half the bytes to serialise, send and decode on every redraw; class codes
+    are exact, and the hover prints 4 digits); the cell centres keep float64."""
     x0, x1 = cell_edges(xc)
     y0, y1 = cell_edges(yc)
     X, Y = np.meshgrid(xc, yc)
-    data: dict[str, list] = {"image": [np.ascontiguousarray(colour.T)], "x": [x0], "y": [y0],
+    data: dict[str, list] = {"image": [shown_values(colour)], "x": [x0], "y": [y0],
                              "dw": [x1 - x0], "dh": [y1 - y0], "xc": [X], "yc": [Y]}
-    data.update({n: [np.ascontiguousarray(hovered[n].T)] for n in HOVERED})
+    data.update({n: [shown_values(hovered[n])] for n in HOVERED})
     return data
+
+
+def shown_values(v: np.ndarray) -> np.ndarray:
+    """A map's (n_x, n_y) values as the image draws them: transposed, float32."""
+    return np.ascontiguousarray(np.asarray(v).T, dtype=np.float32)
 
 
 def same_geometry(shown: Mapping[str, list], data: Mapping[str, list]) -> bool:

@@ -4,7 +4,9 @@ A map job publishes a snapshot after every chunk (``jobs.MapJob``); drawing one 
 server's event loop and the browser CPU that the map's kernel, on the same cores, would rather
 have (benchmarks/RESULTS.md: Chromium took 0.6-1.25 of the 2 cores while each snapshot was
 drawn). So the event loop draws only the latest snapshot, at most once per REDRAW_S, except a
-new job's first snapshot and a job's last one (finished, cancelled or failed), drawn at once.
+new job's first snapshot, the first one of each completed refinement level ("level") and a job's
+last one (finished, cancelled or failed), drawn at once. Once a second (not twice) took ~0.7 s
+of Chromium's CPU off a 64 x 64 map (benchmarks/RESULTS.md, "the map's redraws").
 A mailbox made ``held`` keeps the latest snapshot undrawn until ``release``: the page's first
 map is computed while the browser loads the page, and drawn once it has loaded.
 """
@@ -15,7 +17,7 @@ import threading
 import time
 from typing import Any, Callable
 
-REDRAW_S = 0.5      # least time between two drawn snapshots of a map being computed
+REDRAW_S = 1.0      # least time between two drawn snapshots of a map being computed
 
 
 class LatestSnapshot:
@@ -32,10 +34,12 @@ class LatestSnapshot:
         self._pending: dict[str, Any] | None = None
         self._last_draw = -redraw_s     # time.monotonic() of the last drawn snapshot
         self._drawn_job = -1            # the job of the last drawn snapshot
+        self._drawn_level = -1          # and its finest complete level
         self._timer = False             # a timer will take the pending snapshot
 
     def put(self, data: dict[str, Any]) -> None:
-        """Worker thread: ``data`` has "job" and "last" (the job's final snapshot). A callback
+        """Worker thread: ``data`` has "job", "level" (the finest complete level) and "last"
+        (the job's final snapshot). A callback
         per snapshot (each takes the latest one, or nothing if it was taken), so that no
         snapshot waits on an earlier callback that was never run;
         ``Document.add_next_tick_callback`` is the one Document method safe from another
@@ -57,7 +61,8 @@ class LatestSnapshot:
         with self._lock:
             data = self._pending
             due = data is not None and (wait <= 0.0 or data["last"]
-                                        or data["job"] != self._drawn_job)
+                                        or data["job"] != self._drawn_job
+                                        or data["level"] != self._drawn_level)
             if due:
                 self._pending = None
         if data is None:
@@ -70,6 +75,7 @@ class LatestSnapshot:
         if self.draw(data):
             self._last_draw = time.monotonic()
             self._drawn_job = data["job"]
+            self._drawn_level = data["level"]
 
     def _on_timer(self) -> None:
         self._timer = False

@@ -121,12 +121,23 @@ class ExploreView:
                                               value=0, width=500, css_classes=["pw-wave-time"])
         self.wave_time.param.watch(lambda e: self._later(self._draw_wave), "value")
         self.wave_box = pn.Column(pn.pane.Bokeh(self.wave_fig), self.wave_time, visible=False)
-        right = pn.Column(self.cell, self.summary, pn.pane.Bokeh(self.x_fig), pn.pane.Bokeh(self.v_fig),
-                          pn.Row(*(pn.pane.Bokeh(p) for p, _ in self.phase)), self.wave_box)
-        self.layout = pn.Row(self.form.column, middle, right)
+        self.orbit_figures = pn.Column(pn.pane.Bokeh(self.x_fig), pn.pane.Bokeh(self.v_fig),
+                                       pn.Row(*(pn.pane.Bokeh(p) for p, _ in self.phase)),
+                                       self.wave_box)
+        self.right = pn.Column(self.cell, self.summary)
+        if self.stored is not None:
+            self._show_orbit_figures()
+        self.layout = pn.Row(self.form.column, middle, self.right)
 
     def panel(self) -> pn.Row:
         return self.layout
+
+    def _show_orbit_figures(self) -> None:
+        """Put the orbit's figures on the page (once): when the first map is drawn, or at the
+        first click if that comes first. Building them cost Chromium ~1 s of CPU, which the
+        first map's kernel, on the same cores, would rather have (benchmarks/RESULTS.md)."""
+        if self.orbit_figures not in self.right.objects:
+            self.right.append(self.orbit_figures)
 
     # -- the form ------------------------------------------------------------------------
     def _later(self, fn) -> None:
@@ -199,6 +210,7 @@ class ExploreView:
                 "xc": snap.spec.axes[0].values, "yc": snap.spec.axes[1].values,
                 "status": status_text(snap), "raw_behavior": snap.values["behavior"].copy()}
         data["last"] = snap.finished or snap.cancelled or snap.error is not None
+        data["level"] = snap.stride
         self.snapshots.put(data)
 
     def _draw_snapshot(self, data: dict[str, Any]) -> bool:
@@ -210,6 +222,8 @@ class ExploreView:
         self.counts.object = text(counts_text(data["raw_behavior"]))
         self._redraw()
         self._draw_cell()
+        if data["last"]:      # on the next tick: the map's last patch goes to the browser first
+            self._later(self._show_orbit_figures)
         return True
 
     def _draw_cell(self) -> None:
@@ -304,6 +318,7 @@ class ExploreView:
             config = spec.config
         self.selected = point
         self.sel_cell = (i, j)
+        self._show_orbit_figures()
         self._draw_cell()
         wx = (F.cell_edges(xc)[1] - F.cell_edges(xc)[0]) / len(xc)
         wy = (F.cell_edges(yc)[1] - F.cell_edges(yc)[0]) / len(yc)

@@ -19,7 +19,8 @@ class Model:
     ``pack``. Index 0 of the state is always the particle position x and index 1 its velocity.
 
     The paper's two models also define their equations on strided storage (``rhs_at``,
-    ``jvp_at`` in their modules, with ``rhs``/``jvp`` the stride-1 case), which lets their
+    ``jvp_at`` and both at once, ``rhs_jvp_at``, in their modules, with ``rhs``/``jvp`` the
+    stride-1 case), which lets their
     batches run in the lane kernel (``solvers.lanes.LANE_MODELS``).
 
     For developers: adding a model (docs/architecture.md, "Adding a model"). Build one

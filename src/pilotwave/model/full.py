@@ -8,9 +8,22 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..numerics.jit import inlined
-from ..numerics.sincos import cos, sin
+from ..numerics.sincos import cos, sin, sin_cos
 from .base import Model
 from .params import InitialCondition, Params
+
+
+@inlined
+def _field(sigma, r, A, sn, X, Yw, Z):
+    """Eq. (3)'s right-hand side given sn = sin(B x): (x', X', Y', Z')."""
+    return X, sigma * (Yw - X + A * sn), -X * Z + r * X - Yw, X * Yw - Z
+
+
+@inlined
+def _tangent(sigma, r, A, B, cs, X, Yw, Z, v0, v1, v2, v3):
+    """The Jacobian of eq. (3) applied to (v0, v1, v2, v3), given cs = cos(B x)."""
+    return (v1, sigma * (v2 - v1 + A * B * cs * v0), (r - Z) * v1 - v2 - X * v3,
+            Yw * v1 + X * v2 - v3)
 
 
 @inlined
@@ -22,10 +35,7 @@ def rhs_at(Y, i, P, j, D, k, s):
     The sine is ``numerics.sincos.sin`` (below 1 ulp, vectorisable)."""
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
     x, X, Yw, Z = Y[i], Y[i + s], Y[i + 2 * s], Y[i + 3 * s]
-    D[k] = X
-    D[k + s] = sigma * (Yw - X + A * sin(B * x))
-    D[k + 2 * s] = -X * Z + r * X - Yw
-    D[k + 3 * s] = X * Yw - Z
+    D[k], D[k + s], D[k + 2 * s], D[k + 3 * s] = _field(sigma, r, A, sin(B * x), X, Yw, Z)
 
 
 @inlined
@@ -35,10 +45,23 @@ def jvp_at(Y, i, P, j, V, m, D, k, s):
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
     x, X, Yw, Z = Y[i], Y[i + s], Y[i + 2 * s], Y[i + 3 * s]
     v0, v1, v2, v3 = V[m], V[m + s], V[m + 2 * s], V[m + 3 * s]
-    D[k] = v1
-    D[k + s] = sigma * (v2 - v1 + A * B * cos(B * x) * v0)
-    D[k + 2 * s] = (r - Z) * v1 - v2 - X * v3
-    D[k + 3 * s] = Yw * v1 + X * v2 - v3
+    D[k], D[k + s], D[k + 2 * s], D[k + 3 * s] = _tangent(sigma, r, A, B, cos(B * x), X, Yw, Z,
+                                                          v0, v1, v2, v3)
+
+
+@inlined
+def rhs_jvp_at(Y, i, P, j, V, m, D, k, E, e, s):
+    """``rhs_at`` into D[k + c s] and ``jvp_at`` (tangent V[m + c s]) into E[e + c s], with
+    sin(B x) and cos(B x) from one ``sin_cos``: bitwise the two functions' values, for one
+    reduction and one pair of polynomials instead of two (the lane kernel's stages with the
+    variational equations)."""
+    sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
+    x, X, Yw, Z = Y[i], Y[i + s], Y[i + 2 * s], Y[i + 3 * s]
+    v0, v1, v2, v3 = V[m], V[m + s], V[m + 2 * s], V[m + 3 * s]
+    sn, cs = sin_cos(B * x)
+    D[k], D[k + s], D[k + 2 * s], D[k + 3 * s] = _field(sigma, r, A, sn, X, Yw, Z)
+    E[e], E[e + s], E[e + 2 * s], E[e + 3 * s] = _tangent(sigma, r, A, B, cs, X, Yw, Z,
+                                                          v0, v1, v2, v3)
 
 
 @inlined

@@ -8,11 +8,23 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..numerics.jit import inlined
-from ..numerics.sincos import cos, sin
+from ..numerics.sincos import cos, sin, sin_cos
 from .base import Model
 from .params import InitialCondition, Params
 
 INV_E = math.exp(-1.0)
+
+
+@inlined
+def _field(sigma, r, A, sx, sv, v):
+    """Eq. (8)'s right-hand side given sx = sin(B x), sv = sin v: (x', v')."""
+    return v, sigma * (r * INV_E * sv + A * sx - v)
+
+
+@inlined
+def _tangent(sigma, r, A, B, cx, cv, w0, w1):
+    """The Jacobian of eq. (8) applied to (w0, w1), given cx = cos(B x), cv = cos v."""
+    return w1, sigma * (A * B * cx * w0 + (r * INV_E * cv - 1.0) * w1)
 
 
 @inlined
@@ -21,8 +33,7 @@ def rhs_at(Y, i, P, j, D, k, s):
     derivative D[k + c s]; see ``full.rhs_at``): x' = v, v' = sigma ((r/e) sin v + A sin(B x) - v)."""
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
     x, v = Y[i], Y[i + s]
-    D[k] = v
-    D[k + s] = sigma * (r * INV_E * sin(v) + A * sin(B * x) - v)
+    D[k], D[k + s] = _field(sigma, r, A, sin(B * x), sin(v), v)
 
 
 @inlined
@@ -30,8 +41,20 @@ def jvp_at(Y, i, P, j, V, m, D, k, s):
     """The Jacobian of eq. (8) at Y[i + c s] applied to V[m + c s], into D[k + c s]."""
     sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
     x, v = Y[i], Y[i + s]
-    D[k] = V[m + s]
-    D[k + s] = sigma * (A * B * cos(B * x) * V[m] + (r * INV_E * cos(v) - 1.0) * V[m + s])
+    D[k], D[k + s] = _tangent(sigma, r, A, B, cos(B * x), cos(v), V[m], V[m + s])
+
+
+@inlined
+def rhs_jvp_at(Y, i, P, j, V, m, D, k, E, e, s):
+    """``rhs_at`` into D[k + c s] and ``jvp_at`` (tangent V[m + c s]) into E[e + c s], each
+    sine with its cosine from one ``sin_cos`` (bitwise the two functions' values)."""
+    sigma, r, A, B = P[j], P[j + s], P[j + 2 * s], P[j + 3 * s]
+    x, v = Y[i], Y[i + s]
+    w0, w1 = V[m], V[m + s]
+    sx, cx = sin_cos(B * x)
+    sv, cv = sin_cos(v)
+    D[k], D[k + s] = _field(sigma, r, A, sx, sv, v)
+    E[e], E[e + s] = _tangent(sigma, r, A, B, cx, cv, w0, w1)
 
 
 @inlined

@@ -6,7 +6,9 @@ functions here are arithmetic and selects, without branches, so a loop that call
 vectorises. They are inlined into the caller (``jit.inlined``) and use no fastmath.
 
 * ``sincos(x)`` returns (sin x, cos x) from one reduction. The lane integrator's variational
-  equations need cos(B x) at the argument of sin(B x). ``sin`` and ``cos`` are the halves.
+  equations need cos(B x) at the argument of sin(B x). ``sin_cos`` is ``sincos`` with NaN
+  beyond the validity range, and ``sin`` and ``cos`` are its halves, so a caller that takes
+  both from one ``sin_cos`` (a model's ``rhs_jvp_at``) gets the same bits for half the work.
 * Reduction, Cody-Waite by pi/2 with FMAs. n = round(x 2/pi), and y = x - n pi/2 becomes a
   double-double y0 + y1 through the split ``HALF_PI_HI + HALF_PI_MID + HALF_PI_LO``:
   * ``x - n HALF_PI_HI`` is exact in one fma;
@@ -61,7 +63,7 @@ from numba.extending import intrinsic
 
 from .jit import inlined
 
-__all__ = ["SINCOS_MAX_ARG", "cos", "float_bits", "fma", "in_range", "sin", "sincos",
+__all__ = ["SINCOS_MAX_ARG", "cos", "float_bits", "fma", "in_range", "sin", "sin_cos", "sincos",
            "sincos_checked", "two_sum"]
 
 SINCOS_MAX_ARG = 2.0**30
@@ -166,17 +168,26 @@ def sincos(x: float) -> tuple[float, float]:
 
 
 @inlined
+def sin_cos(x: float) -> tuple[float, float]:
+    """(sin x, cos x), branch-free, each below 1 ulp for |x| < 2^30, and (NaN, NaN) beyond: a
+    model's equations get a NaN, and its trajectory the status "non-finite", instead of a wrong
+    number. ``sin`` and ``cos`` are its halves, so a caller that needs both (a model's equations
+    with their variational equations) pays for one reduction and gets the same bits."""
+    s, c = sincos(x)
+    ok = in_range(x)
+    return (s if ok else math.nan), (c if ok else math.nan)
+
+
+@inlined
 def sin(x: float) -> float:
-    """sin x, branch-free, with an error below 1 ulp for |x| < 2^30 (see ``sincos``), and NaN
-    beyond: a model's equations get a NaN, and its trajectory the status "non-finite", instead
-    of a wrong number."""
-    return sincos(x)[0] if in_range(x) else math.nan
+    """sin x: the first half of ``sin_cos`` (below 1 ulp for |x| < 2^30, NaN beyond)."""
+    return sin_cos(x)[0]
 
 
 @inlined
 def cos(x: float) -> float:
-    """cos x, branch-free, with an error below 1 ulp for |x| < 2^30 and NaN beyond (as ``sin``)."""
-    return sincos(x)[1] if in_range(x) else math.nan
+    """cos x: the second half of ``sin_cos``."""
+    return sin_cos(x)[1]
 
 
 @inlined

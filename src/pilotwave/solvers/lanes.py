@@ -11,6 +11,7 @@ compile-time constant apart, so it can prove they do not alias).
   decisions are selects, not branches, so every lane runs the same instructions.
 * The arithmetic is the scalar kernel's, expression for expression: the stage helpers and the
   controller of ``dopri5``, the model's equations through its strided ``rhs_at``/``jvp_at``
+  (with the variational equations ``rhs_jvp_at``: both, one ``sin_cos`` per argument)
   (the scalar ``rhs`` is ``rhs_at`` with stride 1; the models are listed in LANE_MODELS), ``sincos.sin``/``cos`` and
   ``explog.log``/``exp``, which vectorise where glibc's functions would not, and no fastmath.
   So a lane gives bitwise the results of ``integrate_kernel`` for the same trajectory,
@@ -54,19 +55,21 @@ LANES = 16
 BLOCK_PER_LANE = 8
 """Default block size in trajectories per lane (a block is one thread's unit of work)."""
 
-# The models whose equations run in lanes: (array rhs, strided rhs_at, strided jvp_at). A
+# The models whose equations run in lanes: (array rhs, strided rhs_at, strided jvp_at, and
+# rhs_jvp_at, both with one sine-cosine reduction per argument, for the stages with the
+# variational equations). A
 # model's kind is its index + 1, passed as the length of a tuple (``model_token``), so that the
 # equations are selected at compile time. They are named here, as globals, and inlined
 # (``jit.inlined``) into the lane loops: a call that stays a call costs the vectorisation of the
 # loop around it and two atomic reference-count updates per array argument (measured: a quarter
 # of the kernel's time).
-LANE_MODELS = ((_full.rhs, _full.rhs_at, _full.jvp_at),
-               (_lowmemory.rhs, _lowmemory.rhs_at, _lowmemory.jvp_at))
+LANE_MODELS = ((_full.rhs, _full.rhs_at, _full.jvp_at, _full.rhs_jvp_at),
+               (_lowmemory.rhs, _lowmemory.rhs_at, _lowmemory.jvp_at, _lowmemory.rhs_jvp_at))
 
 
 def lane_kind(rhs) -> int:
     """The lane kernel's kind of the model with array equations ``rhs`` (0: not in lanes)."""
-    for k, (r, _, _) in enumerate(LANE_MODELS):
+    for k, (r, *_) in enumerate(LANE_MODELS):
         if rhs is r:
             return k + 1
     return 0
@@ -86,12 +89,13 @@ def lane_rhs(kind, Y, i, P, j, D, k, s):
 
 
 @inlined
-def lane_jvp(kind, Y, i, P, j, V, m, D, k, s):
-    """The ``jvp_at`` of model ``kind``."""
+def lane_rhs_jvp(kind, Y, i, P, j, V, m, D, k, E, e, s):
+    """The ``rhs_jvp_at`` of model ``kind``: derivative into D[k + c s], the tangent's into
+    E[e + c s]."""
     if kind == 1:
-        _full.jvp_at(Y, i, P, j, V, m, D, k, s)
+        _full.rhs_jvp_at(Y, i, P, j, V, m, D, k, E, e, s)
     else:
-        _lowmemory.jvp_at(Y, i, P, j, V, m, D, k, s)
+        _lowmemory.rhs_jvp_at(Y, i, P, j, V, m, D, k, E, e, s)
 
 
 # Per-lane scalars, rows after the 28 n rows of state, stages and tangent (see ``_rows``).
@@ -112,7 +116,8 @@ def lane_token(lanes: int) -> tuple[float, ...]:
 def _rows(n):
     """Row offsets (in rows of L) of the buffer: state Z, compensation C, stage derivatives
     K1..K7, stage state YS, new state YN, compensated increment DC, tangent V, its stage
-    derivatives V1..V7, stage tangent VS, new tangent VN, dense coefficients RC0..RC4, the
+    derivatives V1..V7, stage tangent VS, new tangent VN, dense coefficients RC0..RC4 (filled
+    for the first ``DENSE_IN_LANES`` components), the
     scalars (S_*), the feature accumulator (``features.ACC_*``: row A + c is ``acc[c]``), then
     the parameters."""
     Z = 0
@@ -197,19 +202,74 @@ def _stage(W, lanes, n, q, kind, with_lyapunov):
     """Stage q (2..6) of every lane: stage state from the rows, derivative into K_q (and the
     tangent's into V_q)."""
     Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P = _rows(n)
-    for l in range(lanes):
-        h = W[(S + S_H) * lanes + l]
-        for i in range(n):
-            W[(YS + i) * lanes + l] = _stage_value(W, lanes, n, q, Z, K, l, i, h)
-        lane_rhs(kind, W, YS * lanes + l, W, P * lanes + l, W, (K + (q - 1) * n) * lanes + l,
-                 lanes)
     if with_lyapunov:
         for l in range(lanes):
             h = W[(S + S_H) * lanes + l]
             for i in range(n):
+                W[(YS + i) * lanes + l] = _stage_value(W, lanes, n, q, Z, K, l, i, h)
                 W[(VS + i) * lanes + l] = _stage_value(W, lanes, n, q, V, VK, l, i, h)
-            lane_jvp(kind, W, YS * lanes + l, W, P * lanes + l, W, VS * lanes + l, W,
-                     (VK + (q - 1) * n) * lanes + l, lanes)
+            lane_rhs_jvp(kind, W, YS * lanes + l, W, P * lanes + l, W, VS * lanes + l, W,
+                         (K + (q - 1) * n) * lanes + l, W, (VK + (q - 1) * n) * lanes + l, lanes)
+    else:
+        for l in range(lanes):
+            h = W[(S + S_H) * lanes + l]
+            for i in range(n):
+                W[(YS + i) * lanes + l] = _stage_value(W, lanes, n, q, Z, K, l, i, h)
+            lane_rhs(kind, W, YS * lanes + l, W, P * lanes + l, W, (K + (q - 1) * n) * lanes + l,
+                     lanes)
+
+
+DENSE_IN_LANES = 2
+"""The components whose continuous extension every lane computes after a step (rows RC): x and
+X, all that the samples and the extremum test read. An event lane gets all n in scalar code,
+from the same rows (``_dense_row``), so the values are the same bits."""
+
+
+@inlined
+def _dense_row(W, lanes, n, l, i, h):
+    """Component i of lane l's continuous extension (``dopri5.dense_coefficients``) from the
+    rows Z, YN and K_1..K_7 of the step just taken (of length h)."""
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P = _rows(n)
+    return dense_coefficients(
+        W[(Z + i) * lanes + l], W[(YN + i) * lanes + l], h, W[(K + i) * lanes + l],
+        W[(K + 2 * n + i) * lanes + l], W[(K + 3 * n + i) * lanes + l],
+        W[(K + 4 * n + i) * lanes + l], W[(K + 5 * n + i) * lanes + l],
+        W[(K + 6 * n + i) * lanes + l])
+
+
+@inlined
+def _increment_row(W, lanes, n, K, l, i, h):
+    """Component i of lane l's 5th-order increment from the stage derivatives at rows K."""
+    return increment(h, W[(K + i) * lanes + l], W[(K + 2 * n + i) * lanes + l],
+                     W[(K + 3 * n + i) * lanes + l], W[(K + 4 * n + i) * lanes + l],
+                     W[(K + 5 * n + i) * lanes + l])
+
+
+@inlined
+def _new_state(W, lanes, n, kind, with_lyapunov):
+    """The 5th-order solution of every lane (compensated: DC, YN; the tangent's VN) and its
+    FSAL derivative into K_7 (and V_7)."""
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P = _rows(n)
+    if with_lyapunov:
+        for l in range(lanes):
+            h = W[(S + S_H) * lanes + l]
+            for i in range(n):
+                dc = _increment_row(W, lanes, n, K, l, i, h) - W[(C + i) * lanes + l]
+                W[(DC + i) * lanes + l] = dc
+                W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
+                W[(VN + i) * lanes + l] = W[(V + i) * lanes + l] + _increment_row(
+                    W, lanes, n, VK, l, i, h)
+            lane_rhs_jvp(kind, W, YN * lanes + l, W, P * lanes + l, W, VN * lanes + l, W,
+                         (K + 6 * n) * lanes + l, W, (VK + 6 * n) * lanes + l, lanes)
+    else:
+        for l in range(lanes):
+            h = W[(S + S_H) * lanes + l]
+            for i in range(n):
+                dc = _increment_row(W, lanes, n, K, l, i, h) - W[(C + i) * lanes + l]
+                W[(DC + i) * lanes + l] = dc
+                W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
+            lane_rhs(kind, W, YN * lanes + l, W, P * lanes + l, W, (K + 6 * n) * lanes + l,
+                     lanes)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -315,26 +375,7 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
         _stage(W, lanes, n, 4, kind, with_lyapunov)
         _stage(W, lanes, n, 5, kind, with_lyapunov)
         _stage(W, lanes, n, 6, kind, with_lyapunov)
-        for l in range(lanes):
-            h = W[(S + S_H) * lanes + l]
-            for i in range(n):
-                dc = increment(h, W[(K + i) * lanes + l], W[(K + 2 * n + i) * lanes + l],
-                               W[(K + 3 * n + i) * lanes + l], W[(K + 4 * n + i) * lanes + l],
-                               W[(K + 5 * n + i) * lanes + l]) - W[(C + i) * lanes + l]
-                W[(DC + i) * lanes + l] = dc
-                W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
-            lane_rhs(kind, W, YN * lanes + l, W, P0 * lanes + l, W, (K + 6 * n) * lanes + l,
-                     lanes)
-        if with_lyapunov:
-            for l in range(lanes):
-                h = W[(S + S_H) * lanes + l]
-                for i in range(n):
-                    W[(VN + i) * lanes + l] = W[(V + i) * lanes + l] + increment(
-                        h, W[(VK + i) * lanes + l], W[(VK + 2 * n + i) * lanes + l],
-                        W[(VK + 3 * n + i) * lanes + l], W[(VK + 4 * n + i) * lanes + l],
-                        W[(VK + 5 * n + i) * lanes + l])
-                lane_jvp(kind, W, YN * lanes + l, W, P0 * lanes + l, W, VN * lanes + l, W,
-                         (VK + 6 * n) * lanes + l, lanes)
+        _new_state(W, lanes, n, kind, with_lyapunov)
         # ---- error norm, controller, and the accepted step's time and continuous extension
         for l in range(lanes):
             s = S * lanes + l
@@ -363,12 +404,8 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
             W[s + S_LREJ * lanes] = 1.0 if reject else W[s + S_LREJ * lanes]
             W[s + S_NACC * lanes] = n_acc
             W[s + S_NREJ * lanes] = n_rej
-            for i in range(n):
-                c0, c1, c2, c3, c4 = dense_coefficients(
-                    W[(Z + i) * lanes + l], W[(YN + i) * lanes + l], h, W[(K + i) * lanes + l],
-                    W[(K + 2 * n + i) * lanes + l], W[(K + 3 * n + i) * lanes + l],
-                    W[(K + 4 * n + i) * lanes + l], W[(K + 5 * n + i) * lanes + l],
-                    W[(K + 6 * n + i) * lanes + l])
+            for i in range(DENSE_IN_LANES):
+                c0, c1, c2, c3, c4 = _dense_row(W, lanes, n, l, i, h)
                 W[(RC + i) * lanes + l] = c0
                 W[(RC + n + i) * lanes + l] = c1
                 W[(RC + 2 * n + i) * lanes + l] = c2
@@ -456,11 +493,12 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
             s = S * lanes + l
             if W[s + S_EVENT * lanes] == 0.0:
                 continue
+            h = W[s + S_H * lanes]
             for i in range(n):
                 z_b[i] = W[(Z + i) * lanes + l]
                 yn_b[i] = W[(YN + i) * lanes + l]
-                for q in range(5):
-                    rc_b[q, i] = W[(RC + q * n + i) * lanes + l]
+                rc_b[0, i], rc_b[1, i], rc_b[2, i], rc_b[3, i], rc_b[4, i] = _dense_row(
+                    W, lanes, n, l, i, h)
             j = idx[l]
             exited = F.record_events(acc_b, dring_b, l, rc_b, z_b, yn_b, W[s + S_T * lanes],
                                      W[s + S_TNEW * lanes], W[s + S_H * lanes],
