@@ -254,9 +254,7 @@ def _new_state(W, lanes, n, kind, with_lyapunov):
         for l in range(lanes):
             h = W[(S + S_H) * lanes + l]
             for i in range(n):
-                dc = _increment_row(W, lanes, n, K, l, i, h) - W[(C + i) * lanes + l]
-                W[(DC + i) * lanes + l] = dc
-                W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
+                _state_row(W, lanes, n, l, i, h)
                 W[(VN + i) * lanes + l] = W[(V + i) * lanes + l] + _increment_row(
                     W, lanes, n, VK, l, i, h)
             lane_rhs_jvp(kind, W, YN * lanes + l, W, P * lanes + l, W, VN * lanes + l, W,
@@ -265,11 +263,19 @@ def _new_state(W, lanes, n, kind, with_lyapunov):
         for l in range(lanes):
             h = W[(S + S_H) * lanes + l]
             for i in range(n):
-                dc = _increment_row(W, lanes, n, K, l, i, h) - W[(C + i) * lanes + l]
-                W[(DC + i) * lanes + l] = dc
-                W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
+                _state_row(W, lanes, n, l, i, h)
             lane_rhs(kind, W, YN * lanes + l, W, P * lanes + l, W, (K + 6 * n) * lanes + l,
                      lanes)
+
+
+@inlined
+def _state_row(W, lanes, n, l, i, h):
+    """Component i of lane l's compensated 5th-order step: the increment less the carried
+    compensation into DC, the new state into YN."""
+    Z, C, K, YS, YN, DC, V, VK, VS, VN, RC, S, A, P = _rows(n)
+    dc = _increment_row(W, lanes, n, K, l, i, h) - W[(C + i) * lanes + l]
+    W[(DC + i) * lanes + l] = dc
+    W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
 
 
 @nb.njit(cache=True, error_model="numpy")
