@@ -6,7 +6,8 @@ have (benchmarks/RESULTS.md: Chromium took 0.6-1.25 of the 2 cores while each sn
 drawn). So the event loop draws only the latest snapshot, at most once per REDRAW_S, except a
 new job's first snapshot, the first one of each completed refinement level ("level") and a job's
 last one (finished, cancelled or failed), drawn at once. Once a second (not twice) took ~0.7 s
-of Chromium's CPU off a 64 x 64 map (benchmarks/RESULTS.md, "the map's redraws").
+of Chromium's CPU off a 64 x 64 map (benchmarks/RESULTS.md, "Another machine, and the
+variational equations' second sine").
 A mailbox made ``held`` keeps the latest snapshot undrawn until ``release``: the page's first
 map is computed while the browser loads the page, and drawn once it has loaded.
 """

@@ -4,7 +4,7 @@ browser session).
 Threads: widget and tap callbacks run on the server's event loop holding the document lock;
 map chunks and trajectories run on worker threads (``jobs``) and hand their results back with
 ``Document.add_next_tick_callback``, the one Document method safe to call from another thread.
-Only the newest map job's snapshots are drawn, and of those only the latest, at most twice a
+Only the newest map job's snapshots are drawn, and of those only the latest, at most once a
 second (``snapshots.LatestSnapshot``).
 """
 
@@ -134,8 +134,8 @@ class ExploreView:
 
     def _show_orbit_figures(self) -> None:
         """Put the orbit's figures on the page (once): when the first map is drawn, or at the
-        first click if that comes first. Building them cost Chromium ~1 s of CPU, which the
-        first map's kernel, on the same cores, would rather have (benchmarks/RESULTS.md)."""
+        first click if sooner. With the page they cost Chromium ~0.7 s per load, which the
+        first map's kernel would rather have (benchmarks/RESULTS.md, "the page's weight")."""
         if self.orbit_figures not in self.right.objects:
             self.right.append(self.orbit_figures)
 
