@@ -429,7 +429,7 @@ def test_snapshots_are_drawn_latest_only_and_throttled():
     skipped = LatestSnapshot(doc, lambda d: False, redraw_s=60.0)
     skipped.put({"job": 3, "level": 4, "last": False, "n": 6})
     doc.run_ticks()
-    skipped.put({"job": 3, "level": 4, "last": False, "n": 7})        # nothing was drawn: no throttle yet
+    skipped.put({"job": 3, "level": 4, "last": False, "n": 7})   # nothing drawn: no throttle yet
     doc.run_ticks()
     assert not doc.timers
     held, drawn = LatestSnapshot(doc, lambda d: drawn.append(d["n"]) or True, held=True), []

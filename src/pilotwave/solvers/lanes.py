@@ -11,8 +11,8 @@ compile-time constant apart, so it can prove they do not alias).
   decisions are selects, not branches, so every lane runs the same instructions.
 * The arithmetic is the scalar kernel's, expression for expression: the stage helpers and the
   controller of ``dopri5``, the model's equations through its strided ``rhs_at``/``jvp_at``
-  (with the variational equations ``rhs_jvp_at``: both, one ``sin_cos`` per argument)
-  (the scalar ``rhs`` is ``rhs_at`` with stride 1; the models are listed in LANE_MODELS), ``sincos.sin``/``cos`` and
+  (the scalar ``rhs`` is ``rhs_at`` with stride 1; the models are listed in LANE_MODELS; with
+  the variational equations ``rhs_jvp_at``, both with one ``sin_cos`` per argument), ``sincos.sin``/``cos`` and
   ``explog.log``/``exp``, which vectorise where glibc's functions would not, and no fastmath.
   So a lane gives bitwise the results of ``integrate_kernel`` for the same trajectory,
   whatever the lane count, the block size, the thread count or the order of the points.
