@@ -202,7 +202,7 @@ def test_lane_extremum_pretest_is_the_root_search_of_the_scalar_code():
         out = np.empty((R.shape[0], 2), np.int64)
         for k in range(R.shape[0]):
             r = R[k]
-            out[k, 0] = FT.slope_roots(r, lo[k], hi[k], roots, signs, 0)
+            out[k, 0] = FT.slope_roots(r, lo[k], hi[k], roots, signs, 0, True)
             out[k, 1] = FT.slope_has_roots(r[1, 1], r[2, 1], r[3, 1], r[4, 1], lo[k], hi[k])
         return out
 
@@ -225,3 +225,69 @@ def test_lane_extremum_pretest_is_the_root_search_of_the_scalar_code():
     found = out[:, 0] > 0
     assert found.mean() > 0.2 and (~found).mean() > 0.2      # both outcomes are exercised
     np.testing.assert_array_equal(out[:, 1] != 0, found)
+
+
+def test_extrema_of_X_are_the_roots_of_the_slope_polynomial():
+    """``features.slope_roots`` against numpy's roots of the same cubic (the slope of the
+    continuous extension, in theta): every root that numpy finds in [0, 1] with a sign change
+    is found to 1e-12 (well-separated roots), inside its sub-interval, with the slope's sign
+    before it; with ``minima`` False the maxima are the same bits and the minima NaN. The
+    refinement stops after a Newton step below 1e-15 even where rounding puts that step just
+    outside the bracket (the root is clipped to it), so these roots are checked too."""
+    from pilotwave.solvers import features as FT
+
+    @numba.njit
+    def search(R, minima):
+        roots = np.empty((R.shape[0], 3))
+        signs = np.empty((R.shape[0], 3))
+        cnt = np.empty(R.shape[0], np.int64)
+        rr = np.empty(6)
+        ss = np.empty(6)
+        for k in range(R.shape[0]):
+            cnt[k] = FT.slope_roots(R[k], 0.0, 1.0, rr, ss, 0, minima)
+            for q in range(cnt[k]):
+                roots[k, q] = rr[q]
+                signs[k, q] = ss[q]
+        return cnt, roots, signs
+
+    rng = np.random.default_rng(11)
+    m = 20_000
+    R = np.zeros((m, 5, 4))
+    # slopes with prescribed roots: s(th) = c (th - a)(th - b)(th - e), as the coefficients
+    # r1..r4 of ``features.slope_at`` (c0 = r1 + r2, c1 = 2 (r3 + r4 - r2), c2 = -3 r3 - 6 r4,
+    # c3 = 4 r4), at scales from 1e-6 to 1e2
+    z = np.sort(rng.uniform(-0.5, 1.5, (m, 3)), axis=1)
+    c = rng.choice([-1.0, 1.0], m) * 10.0 ** rng.uniform(-6, 2, m)
+    c3 = c
+    c2 = -c * z.sum(1)
+    c1 = c * (z[:, 0] * z[:, 1] + z[:, 0] * z[:, 2] + z[:, 1] * z[:, 2])
+    c0 = -c * z.prod(1)
+    r4 = c3 / 4
+    r3 = -(c2 + 6 * r4) / 3
+    r2 = r3 + r4 - c1 / 2
+    r1 = c0 - r2
+    R[:, 1, 1], R[:, 2, 1], R[:, 3, 1], R[:, 4, 1] = r1, r2, r3, r4
+    cnt, roots, signs = search(R, True)
+    cnt_max, roots_max, _ = search(R, False)
+    np.testing.assert_array_equal(cnt, cnt_max)
+    checked = 0
+    for k in range(m):
+        want = [a for a in z[k] if 0.0 < a < 1.0]
+        # the search tests the slope's sign at the ends of three sub-intervals: two roots in
+        # one of them, or a root within 1e-3 of an end, are beyond its resolution
+        thirds = np.floor(np.array(want) * 3.0)
+        ends = np.abs(np.subtract.outer(want, [0.0, 1 / 3, 2 / 3, 1.0]))
+        if len(want) and (len(set(thirds)) < len(want) or ends.min() < 1e-3):
+            continue
+        assert cnt[k] == len(want), (k, want, roots[k, :cnt[k]])
+        for q in range(cnt[k]):
+            th = roots[k, q]
+            assert abs(th - want[q]) < 1e-12, (k, th, want[q])
+            s_before = np.polyval([c3[k], c2[k], c1[k], c0[k]], th - 1e-6)
+            assert np.sign(signs[k, q]) == np.sign(s_before)
+            if signs[k, q] > 0:
+                assert roots_max[k, q] == th
+            else:
+                assert np.isnan(roots_max[k, q])
+            checked += 1
+    assert checked > 0.5 * m

@@ -125,8 +125,14 @@ def slope_may_vanish(r, i):
 
 @nb.njit(cache=True, error_model="numpy")
 def slope_root(r, lo, hi, i):
-    """Root of the slope of component ``i`` in [lo, hi] (given a sign change there):
-    safeguarded Newton."""
+    """Root of the slope of component ``i`` in [lo, hi] (given a sign change there): Newton's
+    method, kept inside the bracket by bisection.
+
+    A Newton step below 1e-15 ends it before the bracket is checked, and the root is clipped to
+    the bracket: so close to the root the slope is round-off of either sign, and a tiny step
+    that rounding put outside the bracket used to send the iteration back to the bracket's
+    midpoint, again and again (on the explorer's map ~15 iterations per root instead of 5;
+    benchmarks/RESULTS.md, "Extrema of X in five Newton steps")."""
     flo = dense_slope(r, lo, i)
     th = 0.5 * (lo + hi)
     for _ in range(60):
@@ -139,10 +145,10 @@ def slope_root(r, lo, hi, i):
             hi = th
         d = dense_curvature(r, th, i)
         nxt = th - f / d if d != 0.0 else 0.5 * (lo + hi)
+        if abs(nxt - th) <= 1e-15:
+            return min(hi, max(lo, nxt))
         if not (lo < nxt < hi):
             nxt = 0.5 * (lo + hi)
-        if abs(nxt - th) <= 1e-15:
-            return nxt
         th = nxt
     return th
 
@@ -169,11 +175,12 @@ def slope_has_roots(r1, r2, r3, r4, lo, hi):
 
 
 @inlined
-def slope_roots(r, lo, hi, roots, signs, o):
+def slope_roots(r, lo, hi, roots, signs, o, minima):
     """Roots of the slope of X (component 1) on [lo, hi]: sign changes on three
     sub-intervals, each refined by ``slope_root``; ``signs`` holds the slope's sign before the
-    root (> 0: a maximum); they are written from index ``o`` on. Returns how many were found
-    (0 to 3)."""
+    root (> 0: a maximum); they are written from index ``o`` on. With ``minima`` False a
+    minimum is found but not refined (its root is NaN: a caller that needs only the maxima
+    saves half the Newton iterations). Returns how many were found (0 to 3)."""
     cnt = 0
     a = lo
     sa = dense_slope(r, a, 1)
@@ -181,7 +188,7 @@ def slope_roots(r, lo, hi, roots, signs, o):
         b = lo + (hi - lo) * q / 3.0
         sb = dense_slope(r, b, 1)
         if changes_sign(sa, sb):
-            roots[o + cnt] = slope_root(r, a, b, 1)
+            roots[o + cnt] = slope_root(r, a, b, 1) if minima or sa > 0.0 else np.nan
             signs[o + cnt] = sa
             cnt += 1
         a = b
@@ -206,13 +213,25 @@ def last_return_close(DR, d, nd, p, tol):
     """True when the newest maximum's state (components other than x) in the detection ring
     ``DR[d]`` is within ``tol`` of the one p maxima before it: a necessary condition of
     ``settled_period``, at O(n) cost."""
-    K = DR.shape[1]
-    a = (nd - 1 - p) % K
-    b = (nd - 1) % K
+    a = (nd - 1 - p) % EXIT_RING      # (DR.shape[1]; a constant, so no division)
+    b = (nd - 1) % EXIT_RING
     for c in range(2, DR.shape[2]):
         if not abs(DR[d, b, c] - DR[d, a, c]) < tol * max(1.0, abs(DR[d, a, c])):
             return False
     return True
+
+
+@inlined
+def any_maximum_returns(DR, d, nd, tol):
+    """Whether the newest maximum of X in the detection ring ``DR[d]`` is within ``tol`` of
+    one of the EXIT_MAX_PERIOD before it: ``last_return_close``'s first test for every period
+    at once, branch-free (a chaotic orbit, whose maxima do not return, costs no more)."""
+    vb = DR[d, (nd - 1) % EXIT_RING, 2]
+    n_close = 0
+    for p in range(1, EXIT_MAX_PERIOD + 1):
+        va = DR[d, (nd - 1 - p) % EXIT_RING, 2]
+        n_close += 1 if abs(vb - va) < tol * max(1.0, abs(va)) else 0
+    return n_close > 0
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -224,7 +243,7 @@ def settled_period(DR, dd, nd, p, wavelength):
     wavelengths (when ``wavelength`` is finite: a periodic orbit of the lattice moves by whole
     wavelengths, a quasi-periodic one drifting against it does not) or else from the mean
     shift. Returns (distance, mean period, mean x shift)."""
-    K = DR.shape[1]
+    K = EXIT_RING        # DR.shape[1] (a constant: no division in the loops below)
     w = DR.shape[2]
     start = nd % K
     m = K - p
@@ -528,7 +547,7 @@ def record_events(acc, DR, a, rc, z, ynew, t, t_new, h, last, opts, FEATS, RINGS
             t_new, t_window, t_half, ynew[0], ynew[1], xmin, xmax, vmin, vmax, early, late)
         # interior extrema of X: sign changes of the slope on 3 sub-intervals, skipped when
         # the slope cannot vanish on [0, 1] (see ``slope_may_vanish``)
-        n_win = slope_roots(rc, th0, 1.0, roots, signs, 0)
+        n_win = slope_roots(rc, th0, 1.0, roots, signs, 0, True)
         n_max = int(acc[ACC_N_MAX, a])
         for q in range(n_win):
             th = roots[q]
@@ -570,16 +589,24 @@ def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, s
     n = z.shape[0]
     d = a
     n_pre = 0
+    confirming = acc[ACC_CONFIRMING, a] != 0.0
+    pre_end = extremum_range(t, h, t_window)
     # (a step that ends and starts with |X| far below the exit amplitude holds no maximum
-    # that matters: a particle at rest costs no search)
+    # that matters: a particle at rest costs no search). Before the window the minima matter
+    # only while a period is confirmed: they are refined then, and not otherwise.
     if t < t_window and (abs(z[1]) >= 0.1 * EXIT_MIN_AMPLITUDE
                          or abs(ynew[1]) >= 0.1 * EXIT_MIN_AMPLITUDE):
-        n_pre = slope_roots(rc, 0.0, extremum_range(t, h, t_window), roots, signs, 3)
-    confirming = acc[ACC_CONFIRMING, a] != 0.0
+        n_pre = slope_roots(rc, 0.0, pre_end, roots, signs, 3, confirming)
+    minima = confirming
     nd = int(acc[ACC_ND, a])
     nd_big = int(acc[ACC_ND_BIG, a])
     for qq in range(n_pre + n_win):
         q = qq + 3 if qq < n_pre else qq - n_pre      # in time order
+        if confirming and not minima and qq < n_pre:
+            # a period was found at an earlier maximum of this step: its later minima count
+            # (the maxima come out of the same refinement bit for bit)
+            slope_roots(rc, 0.0, pre_end, roots, signs, 3, True)
+            minima = True
         th = roots[q]
         v = dense_value(rc, th, 1)
         if confirming:
@@ -602,7 +629,8 @@ def detect_period(acc, DR, a, rc, z, ynew, t, t_new, h, last, t_window, roots, s
                     confirming = False
                     acc[ACC_C_VMIN, a] = acc[ACC_C_XMIN, a] = np.inf
                     acc[ACC_C_VMAX, a] = acc[ACC_C_XMAX, a] = -np.inf
-            elif nd >= EXIT_RING and te >= EXIT_FROM * t_window:
+            elif nd >= EXIT_RING and te >= EXIT_FROM * t_window and any_maximum_returns(
+                    DR, d, nd, exit_tol):
                 for pp in range(1, EXIT_MAX_PERIOD + 1):
                     if not last_return_close(DR, d, nd, pp, exit_tol):
                         continue    # the cheap test first: chaotic orbits stop here
