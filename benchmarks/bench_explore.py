@@ -72,12 +72,19 @@ def launch_browser(pw):
         headless=True, viewport={"width": 1500, "height": 1000})
 
 
-def B_cell(B: float, n: int = 64) -> str:
-    """The B of the cell containing B, as the orbit panel prints it (``:g``)."""
+def cell(value: float, lo: float, hi: float, n: int = 64) -> str:
+    """The axis value of the cell containing ``value`` (axis ``lo``..``hi``, n cells), as the
+    orbit panel prints it (``:g``), as a regex."""
     import numpy as np
 
-    c = np.linspace(0.05, 10.0, n)
-    return re.escape(f"{c[np.argmin(np.abs(c - B))]:g}")
+    c = np.linspace(lo, hi, n)
+    return re.escape(f"{c[np.argmin(np.abs(c - value))]:g}")
+
+
+def orbit_at(B: float, A: float, n: int) -> str:
+    """A pattern of the orbit panel once it shows the cell at (B, A) of the bench's map."""
+    return (rf"(?s)(?=.*\bA = {cell(A, 0.0, 2.0, n)}\b)(?=.*\bB = {cell(B, 0.05, 10.0, n)}\b)"
+            r".*computed in")
 
 
 def engine_map(n: int) -> tuple[float, float]:
@@ -167,8 +174,7 @@ def main() -> None:
                 t0 = time.perf_counter()
                 click_cell(page, B, A)
                 try:
-                    summary = wait_text(page, ".pw-orbit",
-                                        rf"(?s)B = {B_cell(B, args.grid)}\b.*computed in", 60)
+                    summary = wait_text(page, ".pw-orbit", orbit_at(B, A, args.grid), 60)
                 except AssertionError:
                     print(f"click {k}: A={A:.3f} B={B:.3f}: no orbit in 60 s")
                     continue
@@ -177,9 +183,8 @@ def main() -> None:
                 print(f"click {k}: A={A:.3f} B={B:.3f}: {times[-1]:.3f} s (server {srv} s)")
                 page.wait_for_timeout(300)
             if args.screenshot:
-                click_cell(page, 5.0, 1.0)
-                wait_text(page, ".pw-orbit", r"computing", 60)
-                wait_text(page, ".pw-orbit", r"(?s)orbit:.*computed in", 60)
+                click_cell(page, 5.0, 1.0)     # (the clicks above end at A = 1.8)
+                wait_text(page, ".pw-orbit", orbit_at(5.0, 1.0, args.grid), 60)
                 page.wait_for_timeout(1000)
                 page.screenshot(path=args.screenshot, full_page=True)
             rows.append((f"click to drawn trajectory ({args.clicks} cells, t_end 2000)",

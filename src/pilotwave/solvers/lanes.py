@@ -278,6 +278,55 @@ def _state_row(W, lanes, n, l, i, h):
     W[(YN + i) * lanes + l] = W[(Z + i) * lanes + l] + dc
 
 
+# A loop over the n components inside a lane loop keeps the lane loop from vectorising unless
+# LLVM unrolls it first, which it did not for the loops of the tangent's renormalisation (a
+# reduction and conditional stores: that loop ran scalar, an eighth of the kernel's time with
+# the exponent; benchmarks/RESULTS.md). The two helpers below unroll their component loop by
+# hand: n is a compile-time constant, so the tests on it fold away, and a component loop
+# remains only for n > 4 (no lane model has more).
+@inlined
+def _picked(W, lanes, l, accept, i, new, old):
+    """Component i of lane l from rows ``new`` when ``accept``, else from rows ``old``."""
+    a = W[(new + i) * lanes + l]
+    b = W[(old + i) * lanes + l]
+    return a if accept else b
+
+
+@inlined
+def _norm2(W, lanes, n, l, accept, new, old):
+    """The squared norm of lane l's n-vector ``_picked`` from rows new / old, summed in
+    component order (the scalar kernel's)."""
+    v = _picked(W, lanes, l, accept, 0, new, old)
+    s = 0.0 + v * v
+    if n > 1:
+        v = _picked(W, lanes, l, accept, 1, new, old)
+        s += v * v
+    if n > 2:
+        v = _picked(W, lanes, l, accept, 2, new, old)
+        s += v * v
+    if n > 3:
+        v = _picked(W, lanes, l, accept, 3, new, old)
+        s += v * v
+    for i in range(4, n):
+        v = _picked(W, lanes, l, accept, i, new, old)
+        s += v * v
+    return s
+
+
+@inlined
+def _scaled_rows(W, lanes, n, l, accept, out, new, old, scale):
+    """Rows ``out`` of lane l := the n-vector ``_picked`` from rows new / old, times scale."""
+    W[out * lanes + l] = _picked(W, lanes, l, accept, 0, new, old) * scale
+    if n > 1:
+        W[(out + 1) * lanes + l] = _picked(W, lanes, l, accept, 1, new, old) * scale
+    if n > 2:
+        W[(out + 2) * lanes + l] = _picked(W, lanes, l, accept, 2, new, old) * scale
+    if n > 3:
+        W[(out + 3) * lanes + l] = _picked(W, lanes, l, accept, 3, new, old) * scale
+    for i in range(4, n):
+        W[(out + i) * lanes + l] = _picked(W, lanes, l, accept, i, new, old) * scale
+
+
 @nb.njit(cache=True, error_model="numpy")
 def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step, dim, lane,
                     model):
@@ -512,30 +561,27 @@ def integrate_block(rhs, jvp, Y, P, H_MAX, opts, FEATS, RINGS, WL, lo, hi, step,
                                      roots_b, signs_b, WL[j])
             W[s + S_EXIT * lanes] = 1.0 if exited else 0.0
         # ---- renormalise the tangent vectors of the accepted lanes (before t and h move on);
-        # the Lyapunov sums are the accumulator's rows (reset by ``features.features_start``)
+        # the Lyapunov sums are the accumulator's rows (reset by ``features.features_start``).
+        # Branch-free, its component loops unrolled (``_norm2``, ``_scaled_rows``), so that it
+        # vectorises; a rejected lane keeps its rows (times 1.0, which is exact) and its sums
         if with_lyapunov:
             for l in range(lanes):
                 s = S * lanes + l
                 accept = W[s + S_ACC * lanes] != 0.0
-                nrm = 0.0
-                for i in range(n):
-                    vi = W[(VN + i) * lanes + l] if accept else W[(V + i) * lanes + l]
-                    W[(V + i) * lanes + l] = vi
-                    if accept:
-                        W[(VK + i) * lanes + l] = W[(VK + 6 * n + i) * lanes + l]
-                    nrm += vi * vi
+                lsum0 = W[(A + F.ACC_LYAP_SUM) * lanes + l]
+                ltime0 = W[(A + F.ACC_LYAP_TIME) * lanes + l]
+                ok0 = W[(A + F.ACC_TANGENT_OK) * lanes + l]
                 lsum, ltime, ok, scale = F.tangent_growth(
-                    math.sqrt(nrm), W[s + S_T * lanes], W[s + S_TNEW * lanes],
-                    W[s + S_H * lanes], opts.t_window, W[(A + F.ACC_LYAP_SUM) * lanes + l],
-                    W[(A + F.ACC_LYAP_TIME) * lanes + l],
-                    W[(A + F.ACC_TANGENT_OK) * lanes + l] != 0.0)
-                if accept:
-                    W[(A + F.ACC_LYAP_SUM) * lanes + l] = lsum
-                    W[(A + F.ACC_LYAP_TIME) * lanes + l] = ltime
-                    W[(A + F.ACC_TANGENT_OK) * lanes + l] = 1.0 if ok else 0.0
-                    for i in range(n):
-                        W[(V + i) * lanes + l] *= scale
-                        W[(VK + i) * lanes + l] *= scale
+                    math.sqrt(_norm2(W, lanes, n, l, accept, VN, V)), W[s + S_T * lanes],
+                    W[s + S_TNEW * lanes], W[s + S_H * lanes], opts.t_window, lsum0, ltime0,
+                    ok0 != 0.0)
+                scale = scale if accept else 1.0
+                _scaled_rows(W, lanes, n, l, accept, V, VN, V, scale)
+                _scaled_rows(W, lanes, n, l, accept, VK, VK + 6 * n, VK, scale)
+                ok1 = 1.0 if ok else 0.0
+                W[(A + F.ACC_LYAP_SUM) * lanes + l] = lsum if accept else lsum0
+                W[(A + F.ACC_LYAP_TIME) * lanes + l] = ltime if accept else ltime0
+                W[(A + F.ACC_TANGENT_OK) * lanes + l] = ok1 if accept else ok0
         # ---- advance the accepted lanes (FSAL)
         for l in range(lanes):
             s = S * lanes + l
