@@ -166,6 +166,9 @@ def test_lane_loops_are_vectorised():
     packed_fma = len(re.findall(r"\bvfn?m(?:add|sub)\w*pd\s[^\n]*[yz]mm", asm))
     assert packed_fma >= 12 * 17, packed_fma
     assert not re.search(r"\bsin\b", asm)
+    # the tangent's renormalisation in vector form (its square root; it ran scalar until its
+    # component loops were unrolled by hand, lanes._norm2)
+    assert re.search(r"\bv?sqrtpd\b", asm)
     assert LN.lane_kind(get_model("full").rhs) == 1 and LN.lane_kind(get_model("lowmemory").rhs) == 2
 
 
