@@ -234,9 +234,9 @@ def test_extrema_of_X_are_the_roots_of_the_slope_polynomial():
     """``features.slope_roots`` against numpy's roots of the same cubic (the slope of the
     continuous extension, in theta): every root that numpy finds in [0, 1] with a sign change
     is found to 1e-12 (well-separated roots), inside its sub-interval, with the slope's sign
-    before it; with ``minima`` False the maxima are the same bits and the minima NaN. The
+    before it; with ``minima`` False the maxima are the same bits and the minima NaN. (The
     refinement stops after a Newton step below 1e-15 even where rounding puts that step just
-    outside the bracket (the root is clipped to it), so these roots are checked too."""
+    outside the bracket, clipped to the bracket: hence the sub-interval check.)"""
     from pilotwave.solvers import features as FT
 
     @numba.njit
@@ -286,6 +286,7 @@ def test_extrema_of_X_are_the_roots_of_the_slope_polynomial():
         for q in range(cnt[k]):
             th = roots[k, q]
             assert abs(th - want[q]) < 1e-12, (k, th, want[q])
+            assert 0.0 <= th <= 1.0 and np.floor(th * 3.0) == thirds[q], (k, th, want)
             s_before = np.polyval([c3[k], c2[k], c1[k], c0[k]], th - 1e-6)
             assert np.sign(signs[k, q]) == np.sign(s_before)
             if signs[k, q] > 0:

@@ -209,6 +209,14 @@ EXIT_MIN_AMPLITUDE = 0.1
 
 
 @inlined
+def returns_close(new, old, tol):
+    """The early exit's return test of one component: ``new`` within ``tol`` of ``old``,
+    relative to max(1, |old|) (the one expression of ``last_return_close`` and
+    ``any_maximum_returns``, so that the second is exactly the first's first test)."""
+    return abs(new - old) < tol * max(1.0, abs(old))
+
+
+@inlined
 def last_return_close(DR, d, nd, p, tol):
     """True when the newest maximum's state (components other than x) in the detection ring
     ``DR[d]`` is within ``tol`` of the one p maxima before it: a necessary condition of
@@ -216,7 +224,7 @@ def last_return_close(DR, d, nd, p, tol):
     a = (nd - 1 - p) % EXIT_RING      # (DR.shape[1]; a constant, so no division)
     b = (nd - 1) % EXIT_RING
     for c in range(2, DR.shape[2]):
-        if not abs(DR[d, b, c] - DR[d, a, c]) < tol * max(1.0, abs(DR[d, a, c])):
+        if not returns_close(DR[d, b, c], DR[d, a, c], tol):
             return False
     return True
 
@@ -229,8 +237,7 @@ def any_maximum_returns(DR, d, nd, tol):
     vb = DR[d, (nd - 1) % EXIT_RING, 2]
     n_close = 0
     for p in range(1, EXIT_MAX_PERIOD + 1):
-        va = DR[d, (nd - 1 - p) % EXIT_RING, 2]
-        n_close += 1 if abs(vb - va) < tol * max(1.0, abs(va)) else 0
+        n_close += 1 if returns_close(vb, DR[d, (nd - 1 - p) % EXIT_RING, 2], tol) else 0
     return n_close > 0
 
 
